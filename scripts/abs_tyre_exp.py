@@ -28,7 +28,10 @@ def _kv(items):
     out = {}
     for it in items or []:
         k, v = it.split("=")
-        out[k] = None if v == "null" else float(v)
+        try:
+            out[k] = None if v == "null" else float(v)
+        except ValueError:
+            out[k] = v
     return out
 
 

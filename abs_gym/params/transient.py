@@ -23,6 +23,10 @@ Fields (SI):
 * ``eps_f`` [-]: eps_F of the modified string's relaxation lengths, eqs (14), (17).
 * ``v_low`` [m/s]: below this speed the string models get a low-speed carcass damper (VXLOW).
 * ``damp_vlow`` [s]: that damper as a fraction of the carcass stiffness (c = damp_vlow * C).
+* ``sigma_star``: how the modified string's implicit eqs (17)/(20) and (14)/(19) are closed:
+  ``"explicit"`` evaluates sigma* at the linear string's slip u1/sigma0 (one fixed-point pass),
+  ``"implicit"`` solves the fixed point sigma*(kappa') kappa' = u1 exactly (Newton), so that a
+  deflection the friction cannot hold makes the contact slide (``abs_gym.physics.transient``).
 """
 
 from __future__ import annotations
@@ -41,7 +45,9 @@ from abs_gym.params.loading import load, require_nonnegative, require_positive
 if TYPE_CHECKING:  # pragma: no cover
     from abs_gym.params.tyre import TyreParams
 
-__all__ = ["TransientParams", "default_transient", "load_transient"]
+__all__ = ["SIGMA_STAR_MODES", "TransientParams", "default_transient", "load_transient"]
+
+SIGMA_STAR_MODES = ("explicit", "implicit")
 
 
 def _optional_positive(obj, *names):
@@ -72,8 +78,14 @@ class TransientParams:
     eps_f: float = 0.05
     v_low: float = 1.0
     damp_vlow: float = 0.001
+    sigma_star: str = "explicit"
 
     def __post_init__(self):
+        if self.sigma_star not in SIGMA_STAR_MODES:
+            raise ConfigError(
+                f"TransientParams.sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, "
+                f"got {self.sigma_star!r}"
+            )
         for f in dataclasses.fields(self):
             if isinstance(getattr(self, f.name), bool):
                 raise ConfigError(f"TransientParams.{f.name} must be a number, got a bool")
@@ -151,6 +163,7 @@ class TransientParams:
         q[tr.Q_EPS_F] = self.eps_f
         q[tr.Q_V_LOW] = self.v_low
         q[tr.Q_DAMP_VLOW] = self.damp_vlow
+        q[tr.Q_SIGMA_STAR] = float(SIGMA_STAR_MODES.index(self.sigma_star))
         return q
 
 

@@ -131,6 +131,7 @@ from abs_gym.physics.magic_formula import (
     mf_unloaded_radius,
     mf_vertical_stiffness,
 )
+from abs_gym.physics.tyre_layout import I_ALPMAX, I_ALPMIN, I_KPUMAX, I_KPUMIN
 
 __all__ = [
     "MODEL_CONTACT_MASS",
@@ -174,7 +175,8 @@ Q_Q_RA2 = 7  # contact length coefficient (linear term) [-]
 Q_EPS_F = 8  # eps_F of eqs (14), (17) [-]
 Q_V_LOW = 9  # speed below which the string models' low-speed damping fades in [m/s]
 Q_DAMP_VLOW = 10  # low-speed carcass damping of the string models / carcass stiffness [s]
-Q_N = 11
+Q_SIGMA_STAR = 11  # modified string: 0 = sigma* at the linear string's slip, 1 = exact fixed point
+Q_N = 12
 
 # ---- numerical constants -----------------------------------------------------------------------
 SIGMA_MIN = 1.0e-3  # floor of the string relaxation lengths [m]
@@ -280,6 +282,132 @@ def _modified_slips(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     return u1 / sks, v1 / sas  # eqs (20), (19)
 
 
+@njit(cache=True, inline="always")
+def _g_of_slip(s0, f, c, eps, x):
+    """Deflection sigma*(x) x = sigma_0 (|F'| + C eps_F) x / (C (|x| + eps_F)) of eqs (17)/(20)
+    and (14)/(19) at the transient slip x with its force F' (monotone in x for a force curve that
+    does not fall faster than the eps_F term rises)."""
+    return s0 * (abs(f) + c * eps) * x / (c * (abs(x) + eps))
+
+
+@njit(cache=True)
+def _fx_of(p, ld, k, a):
+    kk = mf_limit_kappa(p, k)
+    return mf_fx_combined(p, ld, mf_kappa_terms(p, ld, kk), a) * ld.scale
+
+
+@njit(cache=True)
+def _fy_of(p, ld, k, a):
+    kk = mf_limit_kappa(p, k)
+    kt = mf_kappa_terms(p, ld, kk)
+    at = mf_alpha_terms(p, ld, mf_limit_alpha(p, a))
+    return mf_fy_combined(p, ld, at, kk, kt[3])[0] * ld.scale
+
+
+@njit(cache=True)
+def _slip_residual(x, target, s0, c, eps, other, lateral, p, ld):
+    """(g(x) - target, F'(x)) with g = sigma*(x) x of eqs (17)/(20) or (14)/(19)."""
+    if lateral:
+        f = _fy_of(p, ld, other, math.atan(x))
+    else:
+        f = _fx_of(p, ld, x, other)
+    return _g_of_slip(s0, f, c, eps, x) - target, f
+
+
+@njit(cache=True)
+def _solve_slip(target, s0, c, eps, lim, other, lateral, guess, p, ld):
+    """Transient slip x with sigma*(x) x = target (eq 20 with eq 17, or eq 19 with eq 14), the
+    force F'(x) of the Magic Formula at x and the other direction's transient slip ``other``
+    (lateral: x = tan alpha', other = kappa'). Returns (x, dx/dtarget).
+
+    g(x) = sigma*(x) x rises from 0, peaks past the force peak and falls slowly as the force
+    falls to sliding, so the fixed point is not unique there (the paper's "not numerically very
+    stable"): the root taken is the first one from x = 0 (the branch continuous with the linear
+    string). It is bracketed from ``guess`` (the explicit evaluation): inwards to 0 if g(guess)
+    is past the target, else outwards in steps of x1.3 up to the file's slip limit +-lim, then
+    refined by safeguarded Newton. Where no slip holds the deflection (past the maximum of g:
+    the contact slides), x continues linearly past +-lim with slope 1/SIGMA_MIN, so that the
+    relaxation equation pulls the deflection back at once; the Magic Formula clips the slip."""
+    if target == 0.0:
+        f0 = _fy_of(p, ld, other, 0.0) if lateral else _fx_of(p, ld, 0.0, other)
+        return 0.0, s0 * (abs(f0) + c * eps) / (c * eps)
+    sgn = 1.0 if target > 0.0 else -1.0
+    edge = sgn * lim
+    x = guess
+    if not (sgn * x > 0.0 and sgn * x < lim):
+        x = 0.5 * edge
+    r, _ = _slip_residual(x, target, s0, c, eps, other, lateral, p, ld)
+    if sgn * r > 0.0:
+        lo = 0.0  # sgn (g - target) < 0 at lo, > 0 at hi
+        hi = x
+    else:
+        lo = x
+        hi = x
+        found = False
+        while sgn * hi < lim:
+            hi = sgn * min(lim, abs(hi) * 1.3)
+            r, _ = _slip_residual(hi, target, s0, c, eps, other, lateral, p, ld)
+            if sgn * r > 0.0:
+                found = True
+                break
+            lo = hi
+        if not found:
+            re, _ = _slip_residual(edge, target, s0, c, eps, other, lateral, p, ld)
+            return edge - re / SIGMA_MIN, 1.0 / SIGMA_MIN
+        x = 0.5 * (lo + hi)
+    dg = 1.0
+    for _ in range(60):
+        r, f = _slip_residual(x, target, s0, c, eps, other, lateral, p, ld)
+        h = 1.0e-7 * max(1.0, abs(x))
+        rh, _ = _slip_residual(x + h, target, s0, c, eps, other, lateral, p, ld)
+        dg = (rh - r) / h
+        if sgn * r > 0.0:
+            hi = x
+        else:
+            lo = x
+        if abs(r) <= 1.0e-13 * abs(target) + 1.0e-18:
+            break
+        xn = x - r / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not (min(lo, hi) < xn < max(lo, hi)):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= 1.0e-15 * (1.0 + abs(x)):
+            x = xn
+            break
+        x = xn
+    if dg <= 0.0:
+        return x, 1.0 / SIGMA_MIN
+    return x, 1.0 / dg
+
+
+@njit(cache=True)
+def _modified_slips_implicit(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
+    """Transient slips of the modified string as the exact fixed point of eqs (17), (20) and
+    (14), (19): kappa' and tan alpha' such that sigma*(kappa') kappa' = u1 and
+    sigma*(alpha') tan alpha' = v1 with the combined-slip forces at (kappa', alpha').
+
+    Returns (kappa', tan alpha', d kappa'/d u1, d tan alpha'/d v1) (partials at fixed other slip).
+    Gauss-Seidel over the two directions (coupled only through combined slip), each a scalar
+    safeguarded Newton solve; starts from the explicit evaluation (``_modified_slips``)."""
+    if not ld.ok:
+        return u1 / sk0, v1 / sa0, 1.0 / sk0, 1.0 / sa0
+    kt, ta = _modified_slips(u1, v1, sk0, sa0, ck, ca, eps, p, ld)
+    klim = min(abs(p[I_KPUMIN]), abs(p[I_KPUMAX]))
+    tlim = math.tan(min(abs(p[I_ALPMIN]), abs(p[I_ALPMAX]), 1.5))
+    dk = 1.0 / sk0
+    da = 1.0 / sa0
+    for _ in range(50):
+        kn, dk = _solve_slip(u1, sk0, ck, eps, klim, math.atan(ta), False, kt, p, ld)
+        tn, da = _solve_slip(v1, sa0, ca, eps, tlim, kn, True, ta, p, ld)
+        conv = abs(kn - kt) <= 1.0e-12 * (1.0 + abs(kn)) and abs(tn - ta) <= 1.0e-12 * (
+            1.0 + abs(tn)
+        )
+        kt = kn
+        ta = tn
+        if conv:
+            break
+    return kt, ta, dk, da
+
+
 @njit(cache=True)
 def _stiffnesses(p, fz, gamma):
     ck = max(abs(mf_slip_stiffness(p, fz)), STIFF_MIN)
@@ -357,7 +485,10 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
             ta = v1 / sa  # tan(alpha'), eq (12)
         else:
             ck, ca = _stiffnesses(p, fz, gamma)
-            kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], p, ld)
+            if q[Q_SIGMA_STAR] > 0.5:
+                kt, ta, _, _ = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], p, ld)
+            else:
+                kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], p, ld)
         du1 = -vsx - auw * kt  # eq (8) / (16): |U| u1/sigma = |U| kappa'
         dv1 = vsy - auw * ta  # eq (7) / (13)
         ds[S_U1] = du1
@@ -570,6 +701,14 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
         aa = auw / sa
         fk = -vsx - ak * u1
         fa = vsy - aa * v1
+    elif q[Q_SIGMA_STAR] > 0.5:
+        ck, ca = _stiffnesses_ld(ld)
+        eps = q[Q_EPS_F]
+        kt, ta, dk, da = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, eps, p, ld)
+        ak = max(auw * dk, 0.0)
+        aa = max(auw * da, 0.0)
+        fk = -vsx - auw * kt
+        fa = vsy - auw * ta
     else:
         ck, ca = _stiffnesses_ld(ld)
         eps = q[Q_EPS_F]
@@ -612,6 +751,8 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     if model == MODEL_STRETCHED_STRING:
         kt = u1 / sk
         ta = v1 / sa
+    elif q[Q_SIGMA_STAR] > 0.5:
+        kt, ta, _, _ = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, eps, p, ld)
     else:
         kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, eps, p, ld)
     du1 = -vsx - auw * kt
@@ -683,6 +824,17 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
     tal = vsy / auw
     s[S_U1] = sk * kap
     s[S_V1] = sa * tal
+    if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 0.5:
+        # exact fixed point: kappa' = kappa, tan alpha' = tan alpha give the deflections directly
+        ck, ca = _stiffnesses(p, fz, gamma)
+        eps = q[Q_EPS_F]
+        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+        if ld.ok:
+            fx = _fx_of(p, ld, kap, math.atan(tal))
+            fy = _fy_of(p, ld, kap, math.atan(tal))
+            s[S_U1] = _g_of_slip(sk, fx, ck, eps, kap)
+            s[S_V1] = _g_of_slip(sa, fy, ca, eps, tal)
+        return
     if model == MODEL_MODIFIED_STRING:
         # Newton iterations on kappa'(u1) = kappa, tan alpha'(v1) = tan alpha (diagonal Jacobian)
         ck, ca = _stiffnesses(p, fz, gamma)

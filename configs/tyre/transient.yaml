@@ -56,3 +56,12 @@ v_low: 1.0
 # DAMP_VLOW ("additional low speed damping, proportional to stiffness", 0.001 in the MF 6.1
 # reference set).
 damp_vlow: 0.001
+
+# How the modified string's implicit eqs (17)/(20) and (14)/(19) are closed.
+# "explicit": sigma* evaluated at the linear string's slip u1/sigma0 (one fixed-point pass);
+# kappa'(u1) is monotone, every steady slip up to a locked wheel is reachable.
+# "implicit": the exact fixed point sigma*(kappa') kappa' = u1 (Newton). Experimental: sigma* kappa'
+# peaks past the force peak (kappa' ~ -0.4 on dry at 4000 N with eps_f 0.05), beyond it the fixed
+# point is unstable, so a wheel held at deeper slip (or locked) never settles (the paper's "not
+# numerically very stable"); in the ABS study it changes the distances by < 2.5 % (docs/paper.md).
+sigma_star: explicit
