@@ -2,7 +2,7 @@
 
 Command line::
 
-    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures]
+    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--friction-scaling peak|curve]
 
 For each tyre model (stretched string, modified string, contact mass) x surface (dry, wet,
 snow) it runs, with the default car, tyre, brakes and the Bosch ABS of
@@ -60,6 +60,8 @@ from pathlib import Path
 
 import numpy as np
 
+from abs_gym.errors import ConfigError
+from abs_gym.params.surface import FRICTION_SCALINGS, curve_scaled_tyre, load_surface
 from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.scenarios import step_pressure
 from abs_gym.sim.simulator import Simulator
@@ -184,12 +186,34 @@ def _cases(quick: bool):
     return cases
 
 
-def run_study(quick: bool = False, progress: bool = True, keep_traces: bool = True) -> dict:
+def run_study(
+    quick: bool = False,
+    progress: bool = True,
+    keep_traces: bool = True,
+    friction_scaling: str = "peak",
+) -> dict:
     """Run the study; returns ``{"runs": {(scenario, model, surface, abs): Result}, "step":
-    {model: Result}, "step_setup": dict, "quick": bool}``."""
+    {model: Result}, "step_setup": dict, "quick": bool, "friction_scaling": str}``.
+
+    ``friction_scaling``: ``"peak"`` (default: LMUX/LMUY only) or ``"curve"`` (the whole
+    force-slip curve scales with mu, :func:`abs_gym.params.surface.curve_scaled_tyre` at the
+    car's mean static wheel load); see :mod:`abs_gym.params.surface`."""
     from tqdm import tqdm
 
+    if friction_scaling not in FRICTION_SCALINGS:
+        raise ConfigError(
+            f"friction_scaling must be one of {', '.join(FRICTION_SCALINGS)}, "
+            f"got {friction_scaling!r}"
+        )
     sim = Simulator()
+    sims = {}
+    for su in SURFACES:
+        if friction_scaling == "curve":
+            fz = float(np.mean(sim.vehicle.static_wheel_loads))
+            tyre = curve_scaled_tyre(sim.tyre, load_surface(su), fz)
+            sims[su] = Simulator(vehicle=sim.vehicle, tyre=tyre, brakes=sim.brakes)
+        else:
+            sims[su] = sim
     ctrl = BoschAbs()
     cases = _cases(quick)
     n_steps = 4 if quick else 12
@@ -200,7 +224,7 @@ def run_study(quick: bool = False, progress: bool = True, keep_traces: bool = Tr
     bar = tqdm(total=total, desc="paper", unit="run", disable=not progress)
     for scen, mo, su, abs_on in cases:
         bar.set_postfix_str(f"{scen} {mo} {su} {'ABS' if abs_on else 'no ABS'}")
-        res = sim.run(scen, mo, su, ctrl if abs_on else None)
+        res = sims[su].run(scen, mo, su, ctrl if abs_on else None)
         if not keep_traces and not (scen == "turn" and su == "dry"):
             res.traces = {}
         runs[(scen, mo, su, abs_on)] = res
@@ -208,14 +232,20 @@ def run_study(quick: bool = False, progress: bool = True, keep_traces: bool = Tr
     scen_step = step_pressure(**step_kw)
     for mo in MODELS:
         bar.set_postfix_str(f"step_pressure {mo}")
-        steps[mo] = sim.run(scen_step, mo, "dry", None)
+        steps[mo] = sims["dry"].run(scen_step, mo, "dry", None)
         bar.update()
     bar.close()
     import inspect
 
     d = {k: v.default for k, v in inspect.signature(step_pressure).parameters.items()}
     d.update(step_kw)
-    return {"runs": runs, "step": steps, "step_setup": d, "quick": quick}
+    return {
+        "runs": runs,
+        "step": steps,
+        "step_setup": d,
+        "quick": quick,
+        "friction_scaling": friction_scaling,
+    }
 
 
 def _rel(ours: float, ref: float) -> float:
@@ -703,9 +733,18 @@ def main(argv=None) -> int:
     ap.add_argument("--figures", action="store_true", help="write figures in quick mode too")
     ap.add_argument("--no-figures", action="store_true", help="tables only")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--friction-scaling",
+        choices=FRICTION_SCALINGS,
+        default="peak",
+        help="how a surface scales the tyre: 'peak' (default, LMUX/LMUY: the peak slip falls "
+        "with mu) or 'curve' (the whole force-slip curve scales with mu)",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
-    study = run_study(quick=args.quick, progress=not args.no_progress)
+    study = run_study(
+        quick=args.quick, progress=not args.no_progress, friction_scaling=args.friction_scaling
+    )
     tabs = tables(study)
     write_tables(tabs, out)
     figs = []

@@ -254,3 +254,21 @@ def test_full_study_abs_beats_locked_wheels_in_a_straight_line():
             k = res.traces["kappa"]
             locked = (k < -0.9) & (sp[:, None] > 3.0)
             assert locked.sum() == 0, (scen, _mo, _su)
+
+
+def test_curve_friction_scaling_brings_wet_within_10_percent():
+    """Straight wet, contact mass: with the default ("peak") scaling 47.0 m (+17 % on the
+    paper's 40.26 m); scaling the whole force-slip curve with mu ("curve", docs/paper.md)
+    keeps the peak slip of the dry tyre and gives 42.4 m (+5 %)."""
+    from abs_gym.params.surface import curve_scaled_tyre, load_surface
+    from abs_gym.sim.simulator import Simulator
+
+    sim = Simulator()
+    fz = float(np.mean(sim.vehicle.static_wheel_loads))
+    curve = Simulator(tyre=curve_scaled_tyre(sim.tyre, load_surface("wet"), fz))
+    d_peak = sim.run("straight", "contact_mass", "wet", BoschAbs()).metrics["braking_distance_m"]
+    d_curve = curve.run("straight", "contact_mass", "wet", BoschAbs()).metrics["braking_distance_m"]
+    paper_wet = paper.PAPER_TABLE2["contact_mass"][1]
+    assert d_peak == pytest.approx(47.04, rel=TOL_D)
+    assert d_curve == pytest.approx(42.44, rel=TOL_D)
+    assert abs(d_curve / paper_wet - 1.0) < 0.10 < abs(d_peak / paper_wet - 1.0)

@@ -8,7 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from abs_gym.errors import ConfigError
-from abs_gym.params.surface import Surface, friction_scale, load_surface, surface_names
+from abs_gym.params.surface import (
+    Surface,
+    curve_scaled_tyre,
+    friction_scale,
+    load_surface,
+    surface_names,
+)
 from abs_gym.params.tir import read_tir
 from abs_gym.params.tyre import default_tyre
 from tests.reference import magic_formula_np as ref
@@ -100,3 +106,51 @@ def test_invalid_inputs(tmp_path):
             friction_scale(default_tyre(), load_surface("dry"), fz)  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="Surface"):
         friction_scale(default_tyre(), 0.85)  # type: ignore[arg-type]
+
+
+# ---- "curve" friction scaling (curve_scaled_tyre) ----------------------------------------------
+
+
+def _peak_slip(tp, fz, mu_x, mu_y):
+    kappa = np.linspace(-0.6, 0.0, 60001)
+    fx = ref.forces(tp, fz, kappa, 0.0, 0.0, mu_x, mu_y)[0]
+    return kappa[np.argmax(np.abs(fx))]
+
+
+@pytest.mark.parametrize("name", sorted(TABLE_1))
+def test_curve_scaling_scales_the_whole_curve(name):
+    """F_curve(kappa, alpha) = mu_x/1 * F_file(kappa, alpha) (NumPy reference), the peak slip is
+    the file's, the peak mu is Table 1's, the relaxation lengths scale and the carcass stiffness
+    C_F/sigma of eqs (15)/(18) does not."""
+    from abs_gym.params.transient import default_transient
+
+    tp = default_tyre()
+    s = load_surface(name)
+    fz = 3500.0
+    tc = curve_scaled_tyre(tp, s, fz)
+    mx, my = friction_scale(tp, s, fz)
+    mxc, myc = friction_scale(tc, s, fz)
+    assert mxc == pytest.approx(mx, rel=1e-8) and myc == pytest.approx(my, rel=1e-8)
+    kappa = np.linspace(-1.0, 0.5, 301)
+    for alpha in (0.0, 0.05, -0.12):
+        f_file = np.array(ref.forces(tp, fz, kappa, alpha, 0.0, 1.0, 1.0)[:2])
+        f_curve = np.array(ref.forces(tc, fz, kappa, alpha, 0.0, mx, my)[:2])
+        np.testing.assert_allclose(f_curve[0], mx * f_file[0], rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(f_curve[1], my * f_file[1], rtol=1e-9, atol=1e-6)
+    px, py = _peak_mu_dense(tc, fz, mx, my)
+    assert px == pytest.approx(s.mu, rel=2e-5) and py == pytest.approx(s.mu, rel=2e-5)
+    assert _peak_slip(tc, fz, mx, my) == pytest.approx(_peak_slip(tp, fz, 1.0, 1.0), abs=1e-4)
+    # the default ("peak") scaling moves the peak slip towards zero with mu
+    assert abs(_peak_slip(tp, fz, mx, my)) < abs(_peak_slip(tp, fz, 1.0, 1.0)) * (mx + 0.1)
+    sk, sa = ref.relaxation_lengths(tp, fz)
+    skc, sac = ref.relaxation_lengths(tc, fz)
+    assert skc == pytest.approx(mx * sk, rel=1e-12) and sac == pytest.approx(my * sa, rel=1e-12)
+    tr = default_transient()
+    np.testing.assert_allclose(tr.carcass(tc), tr.carcass(tp), rtol=1e-12)
+
+
+def test_curve_scaling_option_is_validated():
+    from abs_gym.paper import run_study
+
+    with pytest.raises(ConfigError, match=r"friction_scaling must be one of peak, curve.*'shape'"):
+        run_study(quick=True, progress=False, friction_scaling="shape")

@@ -8,6 +8,19 @@ this for a given tyre and static load; the kernels take them as ``mu_x``, ``mu_y
 
 The friction coefficient does not vary with speed in this model; ``v_ref`` records the speed the
 value refers to (Table 1).
+
+Two readings of "the peak factor D is modified" (``FRICTION_SCALINGS``):
+
+* ``"peak"`` (the default everywhere): only LMUX/LMUY change. The slip stiffness Kxk, Kya of
+  PAC2002 does not contain LMUX, so B = K/(C D) grows as D shrinks and the slip of the force peak
+  falls in proportion to mu (this tyre at 2700-4000 N: 0.16-0.17 as written, 0.11 dry,
+  0.07 wet, 0.034 snow at 0.85/0.5/0.25).
+* ``"curve"`` (:func:`curve_scaled_tyre`): the whole force-slip curve scales with mu, i.e. the
+  slip stiffnesses (LKX, LKY) scale with LMUX, LMUY, and the relaxation lengths (LSGKP, LSGAL)
+  with them, so that the carcass stiffness sigma0 = C_F/k of eqs (15)/(18) -- a property of the
+  tyre, not of the road -- stays that of the file. The peak slip is then the same on every
+  surface. Measured mu-slip curves lie between the two: Burckhardt's (``../shared/refdata/abs``)
+  peak slips are 0.17 dry asphalt, 0.13 wet asphalt, 0.06 snow (mu 1.17/0.80/0.19).
 """
 
 from __future__ import annotations
@@ -24,6 +37,9 @@ from abs_gym.physics.magic_formula import mf_peak_friction
 
 MU_MAX = 1.5
 """Largest friction coefficient accepted for a surface."""
+
+FRICTION_SCALINGS = ("peak", "curve")
+"""How a surface scales the Magic Formula: see the module docstring."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,3 +133,22 @@ def friction_scale(
                 f"Fz = {fz} N (peak friction did not converge)"
             )
     return m[0], m[1]
+
+
+def curve_scaled_tyre(
+    params: TyreParams, surface: Surface, fz_static: float | None = None
+) -> TyreParams:
+    """``params`` with the force-slip curve scaled as a whole for ``surface`` (``"curve"``).
+
+    Multiplies LKX and LSGKP by the LMUX multiplier ``mu_x`` and LKY and LSGAL by ``mu_y`` of
+    :func:`friction_scale` at ``fz_static`` (default FNOMIN). The kernels then apply the same
+    multipliers to LMUX, LMUY (``friction_scale`` of the returned tyre gives them again, to the
+    tolerance of the peak search), so that F(kappa, alpha) = mu/mu_file * F_file(kappa, alpha):
+    B, C, E and the slip of the peak are those of the file, the slip stiffnesses and relaxation
+    lengths scale with mu, and the carcass stiffness C_F/sigma (eqs 15, 18) is unchanged.
+    """
+    mx, my = friction_scale(params, surface, fz_static)
+    c = params.coefficients
+    return params.with_overrides(
+        LKX=c["LKX"] * mx, LSGKP=c["LSGKP"] * mx, LKY=c["LKY"] * my, LSGAL=c["LSGAL"] * my
+    )
