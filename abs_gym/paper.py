@@ -3,6 +3,7 @@
 Command line::
 
     python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--friction-scaling peak|curve]
+                            [--turn-hand-wheel DEG]
 
 For each tyre model (stretched string, modified string, contact mass) x surface (dry, wet,
 snow) it runs, with the default car, tyre, brakes and the Bosch ABS of
@@ -63,7 +64,7 @@ import numpy as np
 from abs_gym.errors import ConfigError
 from abs_gym.params.surface import FRICTION_SCALINGS, curve_scaled_tyre, load_surface
 from abs_gym.sim.controllers import BoschAbs
-from abs_gym.sim.scenarios import step_pressure
+from abs_gym.sim.scenarios import get_scenario, step_pressure
 from abs_gym.sim.simulator import Simulator
 
 MODELS = ("stretched_string", "modified_string", "contact_mass")
@@ -191,13 +192,16 @@ def run_study(
     progress: bool = True,
     keep_traces: bool = True,
     friction_scaling: str = "peak",
+    turn_hand_wheel_deg: float = 90.0,
 ) -> dict:
     """Run the study; returns ``{"runs": {(scenario, model, surface, abs): Result}, "step":
     {model: Result}, "step_setup": dict, "quick": bool, "friction_scaling": str}``.
 
     ``friction_scaling``: ``"peak"`` (default: LMUX/LMUY only) or ``"curve"`` (the whole
     force-slip curve scales with mu, :func:`abs_gym.params.surface.curve_scaled_tyre` at the
-    car's mean static wheel load); see :mod:`abs_gym.params.surface`."""
+    car's mean static wheel load); see :mod:`abs_gym.params.surface`.
+    ``turn_hand_wheel_deg``: hand-wheel angle of the turn (counter-clockwise, the paper's 90 deg
+    by default; our car reaches 0.75 g with it, a milder angle approaches the paper's turn)."""
     from tqdm import tqdm
 
     if friction_scaling not in FRICTION_SCALINGS:
@@ -205,6 +209,10 @@ def run_study(
             f"friction_scaling must be one of {', '.join(FRICTION_SCALINGS)}, "
             f"got {friction_scaling!r}"
         )
+    hw = turn_hand_wheel_deg
+    if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
+        raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
+    turn = "turn" if hw == 90.0 else get_scenario("turn", hand_wheel=-math.radians(hw))
     sim = Simulator()
     sims = {}
     for su in SURFACES:
@@ -224,7 +232,7 @@ def run_study(
     bar = tqdm(total=total, desc="paper", unit="run", disable=not progress)
     for scen, mo, su, abs_on in cases:
         bar.set_postfix_str(f"{scen} {mo} {su} {'ABS' if abs_on else 'no ABS'}")
-        res = sims[su].run(scen, mo, su, ctrl if abs_on else None)
+        res = sims[su].run(turn if scen == "turn" else scen, mo, su, ctrl if abs_on else None)
         if not keep_traces and not (scen == "turn" and su == "dry"):
             res.traces = {}
         runs[(scen, mo, su, abs_on)] = res
@@ -245,6 +253,7 @@ def run_study(
         "step_setup": d,
         "quick": quick,
         "friction_scaling": friction_scaling,
+        "turn_hand_wheel_deg": float(hw),
     }
 
 
@@ -740,10 +749,20 @@ def main(argv=None) -> int:
         help="how a surface scales the tyre: 'peak' (default, LMUX/LMUY: the peak slip falls "
         "with mu) or 'curve' (the whole force-slip curve scales with mu)",
     )
+    ap.add_argument(
+        "--turn-hand-wheel",
+        type=float,
+        default=90.0,
+        metavar="DEG",
+        help="hand-wheel angle of the turn [deg] (default 90, the paper's)",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     study = run_study(
-        quick=args.quick, progress=not args.no_progress, friction_scaling=args.friction_scaling
+        quick=args.quick,
+        progress=not args.no_progress,
+        friction_scaling=args.friction_scaling,
+        turn_hand_wheel_deg=args.turn_hand_wheel,
     )
     tabs = tables(study)
     write_tables(tabs, out)

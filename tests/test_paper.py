@@ -272,3 +272,11 @@ def test_curve_friction_scaling_brings_wet_within_10_percent():
     assert d_peak == pytest.approx(47.04, rel=TOL_D)
     assert d_curve == pytest.approx(42.44, rel=TOL_D)
     assert abs(d_curve / paper_wet - 1.0) < 0.10 < abs(d_peak / paper_wet - 1.0)
+
+
+@pytest.mark.parametrize("hw", [0.0, -90.0, 1000.0, float("nan"), True])
+def test_turn_hand_wheel_is_validated(hw):
+    from abs_gym.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="turn_hand_wheel_deg must be in"):
+        paper.run_study(quick=True, progress=False, turn_hand_wheel_deg=hw)
