@@ -63,5 +63,6 @@ damp_vlow: 0.001
 # "implicit": the exact fixed point sigma*(kappa') kappa' = u1 (Newton). Experimental: sigma* kappa'
 # peaks past the force peak (kappa' ~ -0.4 on dry at 4000 N with eps_f 0.05), beyond it the fixed
 # point is unstable, so a wheel held at deeper slip (or locked) never settles (the paper's "not
-# numerically very stable"); in the ABS study it changes the distances by < 2.5 % (docs/paper.md).
+# numerically very stable"); in the ABS study it changes the distances by < 2.5 % (docs/paper.md);
+# about 8x slower than "explicit".
 sigma_star: explicit
