@@ -766,6 +766,13 @@ def main(argv=None) -> int:
     )
     tabs = tables(study)
     write_tables(tabs, out)
+    if args.friction_scaling != "peak" or args.turn_hand_wheel != 90.0:
+        tm = out / "tables.md"
+        note = (
+            f"Settings: friction scaling '{args.friction_scaling}', turn hand-wheel "
+            f"{args.turn_hand_wheel:g} deg (defaults: 'peak', 90 deg).\n\n"
+        )
+        tm.write_text(note + tm.read_text())
     figs = []
     if not args.no_figures and (not args.quick or args.figures):
         figs = write_figures(study, out)

@@ -280,3 +280,21 @@ def test_turn_hand_wheel_is_validated(hw):
 
     with pytest.raises(ConfigError, match="turn_hand_wheel_deg must be in"):
         paper.run_study(quick=True, progress=False, turn_hand_wheel_deg=hw)
+
+
+def test_cli_friction_scaling_and_hand_wheel(tmp_path):
+    """The CLI options reach the study: curve-scaled tyre (dry straight, stretched string,
+    25.44 m instead of 26.16 m) and a 20 deg turn (26.9 m instead of 31.1 m)."""
+    import csv
+
+    argv = ["--quick", "--out", str(tmp_path), "--no-progress", "--friction-scaling", "curve"]
+    assert paper.main(argv + ["--turn-hand-wheel", "20"]) == 0
+    assert (
+        (tmp_path / "tables.md")
+        .read_text()
+        .startswith("Settings: friction scaling 'curve', turn hand-wheel 20 deg")
+    )
+    for name, value in (("table2", 25.44), ("table4", 26.90)):
+        with open(tmp_path / f"{name}.csv") as fh:
+            row = next(r for r in csv.DictReader(fh) if r["model"] == "stretched_string")
+        assert float(row["dry_m"]) == pytest.approx(value, rel=TOL_D)
