@@ -184,3 +184,77 @@ def test_no_steady_state_beyond_the_maximum_of_g(implicit):
     assert np.abs(res.fx).max() <= 1.0001 * peak  # chattering, but bounded by friction
     exp = run_rig("modified_string", 0.5, 1e-3, uw=U70, kappa=-0.8, fz=FZ)
     assert exp.kappa_transient[-1] == pytest.approx(-0.8, abs=1e-6)
+
+
+# ---- sigma* at the kinematic slip ("kinematic") -------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def kinematic():
+    return dataclasses.replace(default_transient(), sigma_star="kinematic")
+
+
+def test_kinematic_rhs_matches_reference(tyre, kinematic):
+    """ds/dt and the force: sigma* of eqs (17)/(14) from the steady-state force at the kinematic
+    slip of eqs (32)/(33) (NumPy reference Magic Formula), kappa' = u1/sigma*, eq (16)."""
+    p = np.ascontiguousarray(tyre.pack())
+    q = kinematic.pack(tyre)
+    assert q[tr.Q_SIGMA_STAR] == 2.0
+    eps = kinematic.eps_f
+    sk, sa = (float(x) for x in mf_relaxation_lengths(p, FZ, 0.0))
+    ck = abs(float(mf_slip_stiffness(p, FZ)))
+    ca = abs(float(mf_cornering_stiffness(p, FZ, 0.0)))
+    ds = np.empty(6)
+    for uw, kap, tal, u1, v1 in ((U70, -0.1, 0.03, -0.02, 0.01), (5.0, -0.4, -0.1, -0.05, 0.0),
+                                 (12.0, 0.02, 0.0, 0.004, -0.003)):  # fmt: skip
+        vsx, vw = -kap * uw, tal * uw
+        fx, fy, _ = (float(x) for x in mfr.forces(tyre, FZ, kap, math.atan(tal), 0.0, 1.0, 1.0))
+        sks = sk / ck * (abs(fx) + ck * eps) / (abs(kap) + eps)
+        sas = sa / ca * (abs(fy) + ca * eps) / (abs(tal) + eps)
+        s = np.array([u1, v1, 0, 0, 0, 0], dtype=float)
+        f = tr.tyre_rhs(MS, s, uw, vw, vsx, FZ, 0.0, 1.0, 1.0, p, q, ds)
+        assert ds[0] == pytest.approx(-vsx - uw * u1 / sks, rel=1e-9)
+        assert ds[1] == pytest.approx(vw - uw * v1 / sas, rel=1e-9)
+        f_ref = mfr.forces(tyre, FZ, u1 / sks, math.atan(v1 / sas), 0.0, 1.0, 1.0)
+        np.testing.assert_allclose(f[:2], [float(x) for x in f_ref[:2]], rtol=1e-9)
+
+
+@pytest.mark.parametrize("kappa, alpha", [(-0.05, 0.0), (-0.8, 0.0), (-0.1, 0.06), (0.0, -0.15)])
+def test_kinematic_constant_slip_converges_to_steady_state(kinematic, kappa, alpha):
+    res = run_rig("modified_string", 1.0, 1e-3, uw=U70, kappa=kappa, vw=U70 * math.tan(alpha),
+                  fz=FZ, transient=kinematic)  # fmt: skip
+    assert res.fx[-1] == pytest.approx(res.fx_steady[-1], rel=2e-5, abs=1e-3)
+    assert res.fy[-1] == pytest.approx(res.fy_steady[-1], rel=2e-5, abs=1e-3)
+    assert res.kappa_transient[-1] == pytest.approx(kappa, abs=1e-6)
+
+
+def test_kinematic_init_is_steady_state_and_standstill_is_finite(tyre, kinematic):
+    p = np.ascontiguousarray(tyre.pack())
+    q = kinematic.pack(tyre)
+    ds = np.empty(6)
+    for uw, kap, alpha in ((U70, -0.1, 0.05), (3.0, -0.8, -0.1), (40.0, 0.05, 0.0)):
+        s = np.zeros(6)
+        vsx, vw = -kap * uw, uw * math.tan(alpha)
+        tr.tyre_init(MS, s, uw, vw, vsx, FZ, 0.0, 1.0, 1.0, p, q)
+        f = tr.tyre_rhs(MS, s, uw, vw, vsx, FZ, 0.0, 1.0, 1.0, p, q, ds)
+        np.testing.assert_allclose(f, mf_forces(p, FZ, kap, alpha, 0.0, 1.0, 1.0), rtol=1e-8)
+        np.testing.assert_allclose(ds[:2], 0.0, atol=1e-8)
+    # a wheel spinning at standstill: the slip is limited, the step stays finite
+    s = np.zeros(6)
+    for _ in range(1000):
+        f = tr.tyre_step(MS, s, 0.0, 0.0, -2.0, FZ, 0.0, 1.0, 1.0, p, q, 1e-3)
+    assert np.all(np.isfinite(s)) and np.all(np.isfinite(f))
+
+
+def test_kinematic_lag_shortens_with_slip(kinematic):
+    sk, _ = mf_relaxation_lengths(default_tyre().pack(), FZ, 0.0)
+
+    def t63(kap):
+        res = run_rig("modified_string", 0.3, 1e-4, uw=U70, fz=FZ, transient=kinematic,
+                      kappa=lambda t: np.where(t >= 0.05, kap, 0.0))  # fmt: skip
+        i = np.argmax((res.t > 0.05) & (res.kappa_transient <= 0.632 * kap))
+        return res.t[i] - 0.05
+
+    ts = [t63(k) for k in (-0.005, -0.1, -0.3)]
+    assert ts[0] == pytest.approx(sk / U70 * 0.9, rel=0.15)
+    assert ts[0] > ts[1] > ts[2]

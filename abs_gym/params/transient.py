@@ -26,7 +26,9 @@ Fields (SI):
 * ``sigma_star``: how the modified string's implicit eqs (17)/(20) and (14)/(19) are closed:
   ``"explicit"`` evaluates sigma* at the linear string's slip u1/sigma0 (one fixed-point pass),
   ``"implicit"`` solves the fixed point sigma*(kappa') kappa' = u1 exactly (Newton), so that a
-  deflection the friction cannot hold makes the contact slide (``abs_gym.physics.transient``).
+  deflection the friction cannot hold makes the contact slide (``abs_gym.physics.transient``);
+  ``"kinematic"`` evaluates sigma* at the kinematic slip of eqs (32)-(33) and its steady-state
+  force (the relaxation equation is then linear in u1 for given inputs).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["SIGMA_STAR_MODES", "TransientParams", "default_transient", "load_transient"]
 
-SIGMA_STAR_MODES = ("explicit", "implicit")
+SIGMA_STAR_MODES = ("explicit", "implicit", "kinematic")
 
 
 def _optional_positive(obj, *names):

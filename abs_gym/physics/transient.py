@@ -56,6 +56,13 @@ sigma_kappa0, sigma_alpha0 are the load-dependent relaxation lengths of eqs (9)-
 (``mf_relaxation_lengths``; for MF 6.1 files those are eqs (15), (18)), C_Fkappa = Kxk and
 C_Falpha = |Kya| at the current load.
 
+Two alternatives (``TransientParams.sigma_star``, ``q[Q_SIGMA_STAR]``): ``"implicit"`` (1), the
+exact fixed point sigma*(kappa') kappa' = u1 with the force at kappa' itself (safeguarded Newton,
+first root from zero; past the maximum of sigma* kappa' there is no stable steady state, see
+tests/test_sigma_star.py), and ``"kinematic"`` (2), sigma* at the kinematic slip of eqs (32)-(33)
+and its steady-state force (slips limited to +-KIN_SLIP_MAX so that they exist at |U| -> 0), for
+which eq (16) is linear in u1 for given inputs and is stepped exactly like the stretched string.
+
 Contact mass: eqs (24)-(29) as the paper writes them, m_c dV_s*/dt = F(kappa', alpha') - c du/dt
 - k u with du/dt = V_sx* - V_sx: the contact mass is tread material in contact, whose ground
 velocity is its slip velocity V_s*. The rim force (34)-(35) includes the carcass damper, so an
@@ -175,7 +182,7 @@ Q_Q_RA2 = 7  # contact length coefficient (linear term) [-]
 Q_EPS_F = 8  # eps_F of eqs (14), (17) [-]
 Q_V_LOW = 9  # speed below which the string models' low-speed damping fades in [m/s]
 Q_DAMP_VLOW = 10  # low-speed carcass damping of the string models / carcass stiffness [s]
-Q_SIGMA_STAR = 11  # modified string: 0 = sigma* at the linear string's slip, 1 = exact fixed point
+Q_SIGMA_STAR = 11  # modified string sigma*: 0 at u1/sigma0, 1 exact fixed point, 2 kinematic slip
 Q_N = 12
 
 # ---- numerical constants -----------------------------------------------------------------------
@@ -408,6 +415,27 @@ def _modified_slips_implicit(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     return kt, ta, dk, da
 
 
+KIN_SLIP_MAX = 1.5  # |kappa|, |tan alpha| limit of the kinematic slip in sigma* ("kinematic")
+
+
+@njit(cache=True)
+def _kinematic_lengths(sk0, sa0, ck, ca, eps, auw, vsx, vsy, p, ld):
+    """sigma_kappa*, sigma_alpha* of eqs (17), (14) evaluated at the kinematic slip of eqs (32),
+    (33) and its steady-state force (``sigma_star = "kinematic"``). The slips are limited to
+    +-KIN_SLIP_MAX, so that they stay defined at |U| -> 0."""
+    lim = KIN_SLIP_MAX
+    if auw * lim > abs(vsx):
+        kap = -vsx / auw
+    else:
+        kap = -lim if vsx > 0.0 else lim
+    if auw * lim > abs(vsy):
+        tal = vsy / auw
+    else:
+        tal = lim if vsy > 0.0 else -lim
+    fx, fy = _mf_fx_fy(p, ld, kap, math.atan(tal))
+    return _sigma_star(sk0, fx, ck, eps, kap), _sigma_star(sa0, fy, ca, eps, tal)
+
+
 @njit(cache=True)
 def _stiffnesses(p, fz, gamma):
     ck = max(abs(mf_slip_stiffness(p, fz)), STIFF_MIN)
@@ -485,7 +513,11 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
             ta = v1 / sa  # tan(alpha'), eq (12)
         else:
             ck, ca = _stiffnesses(p, fz, gamma)
-            if q[Q_SIGMA_STAR] > 0.5:
+            if q[Q_SIGMA_STAR] > 1.5:
+                sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
+                kt = u1 / sks
+                ta = v1 / sas
+            elif q[Q_SIGMA_STAR] > 0.5:
                 kt, ta, _, _ = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], p, ld)
             else:
                 kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], p, ld)
@@ -701,6 +733,15 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
         aa = auw / sa
         fk = -vsx - ak * u1
         fa = vsy - aa * v1
+    elif q[Q_SIGMA_STAR] > 1.5:
+        # sigma* from the inputs (held over dt): linear in u1, v1, exact exponential step
+        ck, ca = _stiffnesses_ld(ld)
+        eps = q[Q_EPS_F]
+        sks, sas = _kinematic_lengths(sk, sa, ck, ca, eps, auw, vsx, vsy, p, ld)
+        ak = auw / sks
+        aa = auw / sas
+        fk = -vsx - ak * u1
+        fa = vsy - aa * v1
     elif q[Q_SIGMA_STAR] > 0.5:
         ck, ca = _stiffnesses_ld(ld)
         eps = q[Q_EPS_F]
@@ -751,6 +792,9 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     if model == MODEL_STRETCHED_STRING:
         kt = u1 / sk
         ta = v1 / sa
+    elif q[Q_SIGMA_STAR] > 1.5:
+        kt = u1 / sks
+        ta = v1 / sas
     elif q[Q_SIGMA_STAR] > 0.5:
         kt, ta, _, _ = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, eps, p, ld)
     else:
@@ -824,6 +868,14 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
     tal = vsy / auw
     s[S_U1] = sk * kap
     s[S_V1] = sa * tal
+    if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 1.5:
+        ck, ca = _stiffnesses(p, fz, gamma)
+        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+        if ld.ok:
+            sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
+            s[S_U1] = sks * kap
+            s[S_V1] = sas * tal
+        return
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 0.5:
         # exact fixed point: kappa' = kappa, tan alpha' = tan alpha give the deflections directly
         ck, ca = _stiffnesses(p, fz, gamma)

@@ -65,4 +65,8 @@ damp_vlow: 0.001
 # point is unstable, so a wheel held at deeper slip (or locked) never settles (the paper's "not
 # numerically very stable"); in the ABS study it changes the distances by < 2.5 % (docs/paper.md);
 # about 8x slower than "explicit".
+# "kinematic": sigma* evaluated at the kinematic (input) slip of eqs (32)-(33) with its steady-state
+# force, "the relaxation length varies with tyre slip" read as the current slip; at low speed a
+# small slip velocity is a large slip, so sigma* shrinks and the wheel-tyre mode is damped by the
+# contact: the modified string then behaves like the contact mass at low speed (docs/paper.md).
 sigma_star: explicit
