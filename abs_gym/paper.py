@@ -2,8 +2,9 @@
 
 Command line::
 
-    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--friction-scaling peak|curve]
-                            [--turn-hand-wheel DEG]
+    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|paper]
+                            [--friction-scaling peak|curve] [--turn-hand-wheel DEG]
+                            [--ms-sigma-star explicit|implicit|kinematic] [--abs-config YAML]
 
 For each tyre model (stretched string, modified string, contact mass) x surface (dry, wet,
 snow) it runs, with the default car, tyre, brakes and the Bosch ABS of
@@ -56,6 +57,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import math
 from pathlib import Path
 
@@ -187,42 +189,105 @@ def _cases(quick: bool):
     return cases
 
 
+PROFILES = {
+    "default": {
+        "friction_scaling": "peak",
+        "turn_hand_wheel_deg": 90.0,
+        "ms_sigma_star": "explicit",
+        "abs_config": "bosch.yaml",
+    },
+    "paper": {
+        "friction_scaling": "curve",
+        "turn_hand_wheel_deg": 20.0,
+        "ms_sigma_star": "kinematic",
+        "abs_config": "bosch_paper.yaml",
+    },
+}
+"""Settings of the reproduction. ``default``: the package defaults (the literal readings: LMUX
+scaling, the paper's 90 deg hand-wheel, sigma* at the linear string's slip, configs/abs/bosch.yaml).
+``paper``: the readings under which the study's findings appear (docs/paper.md, "The paper
+profile"): the whole force-slip curve scaled with mu, a mild turn (the paper's modified string
+and contact mass brake as far in its turn as straight), sigma* at the kinematic slip, and
+configs/abs/bosch_paper.yaml calibrated for them."""
+
+
+def _abs_params(abs_config):
+    from abs_gym._paths import config_path
+    from abs_gym.params.abs import BoschAbsParams
+
+    if isinstance(abs_config, BoschAbsParams):
+        return abs_config
+    p = Path(str(abs_config))
+    if not p.is_file():
+        p = config_path("abs", str(abs_config))
+    return BoschAbsParams.from_yaml(p)
+
+
 def run_study(
     quick: bool = False,
     progress: bool = True,
     keep_traces: bool = True,
-    friction_scaling: str = "peak",
-    turn_hand_wheel_deg: float = 90.0,
+    friction_scaling: str | None = None,
+    turn_hand_wheel_deg: float | None = None,
+    ms_sigma_star: str | None = None,
+    abs_config=None,
+    profile: str = "default",
 ) -> dict:
     """Run the study; returns ``{"runs": {(scenario, model, surface, abs): Result}, "step":
-    {model: Result}, "step_setup": dict, "quick": bool, "friction_scaling": str}``.
+    {model: Result}, "step_setup": dict, "quick": bool, "settings": dict}``.
 
-    ``friction_scaling``: ``"peak"`` (default: LMUX/LMUY only) or ``"curve"`` (the whole
-    force-slip curve scales with mu, :func:`abs_gym.params.surface.curve_scaled_tyre` at the
-    car's mean static wheel load); see :mod:`abs_gym.params.surface`.
-    ``turn_hand_wheel_deg``: hand-wheel angle of the turn (counter-clockwise, the paper's 90 deg
-    by default; our car reaches 0.75 g with it, a milder angle approaches the paper's turn)."""
+    ``profile``: ``"default"`` or ``"paper"`` (:data:`PROFILES`); the other arguments, when
+    given, override the profile's value:
+    ``friction_scaling``: ``"peak"`` (LMUX/LMUY only) or ``"curve"`` (the whole force-slip curve
+    scales with mu, :func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static
+    wheel load); see :mod:`abs_gym.params.surface`.
+    ``turn_hand_wheel_deg``: hand-wheel angle of the turn (counter-clockwise; the paper's 90 deg
+    puts our car at 0.75 g, a milder angle approaches the paper's turn).
+    ``ms_sigma_star``: ``TransientParams.sigma_star`` of the modified string.
+    ``abs_config``: the Bosch ABS parameters (a file name in ``configs/abs/``, a path or a
+    ``BoschAbsParams``)."""
     from tqdm import tqdm
 
-    if friction_scaling not in FRICTION_SCALINGS:
+    from abs_gym.params.transient import SIGMA_STAR_MODES, default_transient
+
+    if profile not in PROFILES:
+        raise ConfigError(f"profile must be one of {', '.join(PROFILES)}, got {profile!r}")
+    st = dict(PROFILES[profile])
+    for k, v in (("friction_scaling", friction_scaling), ("turn_hand_wheel_deg",
+                 turn_hand_wheel_deg), ("ms_sigma_star", ms_sigma_star),
+                 ("abs_config", abs_config)):  # fmt: skip
+        if v is not None:
+            st[k] = v
+    if st["friction_scaling"] not in FRICTION_SCALINGS:
         raise ConfigError(
             f"friction_scaling must be one of {', '.join(FRICTION_SCALINGS)}, "
-            f"got {friction_scaling!r}"
+            f"got {st['friction_scaling']!r}"
         )
-    hw = turn_hand_wheel_deg
+    if st["ms_sigma_star"] not in SIGMA_STAR_MODES:
+        raise ConfigError(
+            f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, "
+            f"got {st['ms_sigma_star']!r}"
+        )
+    hw = st["turn_hand_wheel_deg"]
     if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
         raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
     turn = "turn" if hw == 90.0 else get_scenario("turn", hand_wheel=-math.radians(hw))
+    ctrl = BoschAbs(_abs_params(st["abs_config"]))
     sim = Simulator()
+    ms_tr = dataclasses.replace(default_transient(), sigma_star=st["ms_sigma_star"])
     sims = {}
     for su in SURFACES:
-        if friction_scaling == "curve":
+        tyre = sim.tyre
+        if st["friction_scaling"] == "curve":
             fz = float(np.mean(sim.vehicle.static_wheel_loads))
             tyre = curve_scaled_tyre(sim.tyre, load_surface(su), fz)
-            sims[su] = Simulator(vehicle=sim.vehicle, tyre=tyre, brakes=sim.brakes)
-        else:
-            sims[su] = sim
-    ctrl = BoschAbs()
+        for mo in MODELS:
+            tr = ms_tr if mo == "modified_string" else sim.transient
+            if tyre is sim.tyre and tr == sim.transient:
+                sims[su, mo] = sim
+            else:
+                sims[su, mo] = Simulator(vehicle=sim.vehicle, tyre=tyre, transient=tr,
+                                         brakes=sim.brakes)  # fmt: skip
     cases = _cases(quick)
     n_steps = 4 if quick else 12
     step_kw = dict(n_steps=n_steps, t_max=1.5 + 0.5 * n_steps + 0.2)
@@ -232,7 +297,7 @@ def run_study(
     bar = tqdm(total=total, desc="paper", unit="run", disable=not progress)
     for scen, mo, su, abs_on in cases:
         bar.set_postfix_str(f"{scen} {mo} {su} {'ABS' if abs_on else 'no ABS'}")
-        res = sims[su].run(turn if scen == "turn" else scen, mo, su, ctrl if abs_on else None)
+        res = sims[su, mo].run(turn if scen == "turn" else scen, mo, su, ctrl if abs_on else None)
         if not keep_traces and not (scen == "turn" and su == "dry"):
             res.traces = {}
         runs[(scen, mo, su, abs_on)] = res
@@ -240,21 +305,18 @@ def run_study(
     scen_step = step_pressure(**step_kw)
     for mo in MODELS:
         bar.set_postfix_str(f"step_pressure {mo}")
-        steps[mo] = sims["dry"].run(scen_step, mo, "dry", None)
+        steps[mo] = sims["dry", mo].run(scen_step, mo, "dry", None)
         bar.update()
     bar.close()
     import inspect
 
     d = {k: v.default for k, v in inspect.signature(step_pressure).parameters.items()}
     d.update(step_kw)
-    return {
-        "runs": runs,
-        "step": steps,
-        "step_setup": d,
-        "quick": quick,
-        "friction_scaling": friction_scaling,
-        "turn_hand_wheel_deg": float(hw),
-    }
+    st["turn_hand_wheel_deg"] = float(hw)
+    if not isinstance(st["abs_config"], (str, Path)):
+        st["abs_config"] = "BoschAbsParams(...)"
+    st["profile"] = profile
+    return {"runs": runs, "step": steps, "step_setup": d, "quick": quick, "settings": st}
 
 
 def _rel(ours: float, ref: float) -> float:
@@ -743,18 +805,38 @@ def main(argv=None) -> int:
     ap.add_argument("--no-figures", action="store_true", help="tables only")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument(
+        "--profile",
+        choices=tuple(PROFILES),
+        default="default",
+        help="'default' (package defaults) or 'paper' (curve friction, 20 deg turn, "
+        "kinematic sigma*, configs/abs/bosch_paper.yaml; docs/paper.md); the options below "
+        "override single settings of the profile",
+    )
+    ap.add_argument(
         "--friction-scaling",
         choices=FRICTION_SCALINGS,
-        default="peak",
-        help="how a surface scales the tyre: 'peak' (default, LMUX/LMUY: the peak slip falls "
-        "with mu) or 'curve' (the whole force-slip curve scales with mu)",
+        default=None,
+        help="how a surface scales the tyre: 'peak' (LMUX/LMUY: the peak slip falls with mu) "
+        "or 'curve' (the whole force-slip curve scales with mu)",
     )
     ap.add_argument(
         "--turn-hand-wheel",
         type=float,
-        default=90.0,
+        default=None,
         metavar="DEG",
-        help="hand-wheel angle of the turn [deg] (default 90, the paper's)",
+        help="hand-wheel angle of the turn [deg] (default profile: 90, the paper's)",
+    )
+    ap.add_argument(
+        "--ms-sigma-star",
+        choices=("explicit", "implicit", "kinematic"),
+        default=None,
+        help="closure of the modified string's sigma* (TransientParams.sigma_star)",
+    )
+    ap.add_argument(
+        "--abs-config",
+        default=None,
+        metavar="YAML",
+        help="Bosch ABS parameters: a file in configs/abs/ or a path",
     )
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -763,14 +845,20 @@ def main(argv=None) -> int:
         progress=not args.no_progress,
         friction_scaling=args.friction_scaling,
         turn_hand_wheel_deg=args.turn_hand_wheel,
+        ms_sigma_star=args.ms_sigma_star,
+        abs_config=args.abs_config,
+        profile=args.profile,
     )
     tabs = tables(study)
     write_tables(tabs, out)
-    if args.friction_scaling != "peak" or args.turn_hand_wheel != 90.0:
+    st = study["settings"]
+    if st != {**PROFILES["default"], "profile": "default"}:
         tm = out / "tables.md"
         note = (
-            f"Settings: friction scaling '{args.friction_scaling}', turn hand-wheel "
-            f"{args.turn_hand_wheel:g} deg (defaults: 'peak', 90 deg).\n\n"
+            f"Settings: profile '{st['profile']}': friction scaling '{st['friction_scaling']}', "
+            f"turn hand-wheel {st['turn_hand_wheel_deg']:g} deg, modified string sigma* "
+            f"'{st['ms_sigma_star']}', ABS {st['abs_config']} (package defaults: 'peak', 90 deg, "
+            "'explicit', bosch.yaml).\n\n"
         )
         tm.write_text(note + tm.read_text())
     figs = []
@@ -790,6 +878,7 @@ __all__ = [
     "PAPER_TABLE2",
     "PAPER_TABLE3",
     "PAPER_TABLE4",
+    "PROFILES",
     "SURFACES",
     "low_speed_oscillation",
     "main",

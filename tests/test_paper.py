@@ -292,9 +292,53 @@ def test_cli_friction_scaling_and_hand_wheel(tmp_path):
     assert (
         (tmp_path / "tables.md")
         .read_text()
-        .startswith("Settings: friction scaling 'curve', turn hand-wheel 20 deg")
+        .startswith("Settings: profile 'default': friction scaling 'curve', turn hand-wheel 20 deg")
     )
     for name, value in (("table2", 25.44), ("table4", 26.90)):
         with open(tmp_path / f"{name}.csv") as fh:
             row = next(r for r in csv.DictReader(fh) if r["model"] == "stretched_string")
         assert float(row["dry_m"]) == pytest.approx(value, rel=TOL_D)
+
+
+# ---- the paper profile (docs/paper.md, "The paper profile") ------------------------------------
+# Quick-mode values of `python -m abs_gym.paper --quick --profile paper` (2026-12-12). The closed
+# loop is not a smooth function of the ABS values, so these pin the shipped set; the finding is
+# stated over a neighbourhood of it in docs/paper.md (scripts/abs_paper_profile.py --ensemble).
+PROFILE_T2_DRY = {"stretched_string": 27.62, "modified_string": 26.27, "contact_mass": 26.10}
+PROFILE_T4_DRY = {"stretched_string": 32.16, "modified_string": 27.35, "contact_mass": 28.35}
+
+
+@pytest.fixture(scope="module")
+def quick_profile():
+    study = paper.run_study(quick=True, progress=False, profile="paper")
+    return study, paper.tables(study)
+
+
+def test_paper_profile_quick_regression_and_dry_finding(quick_profile):
+    study, t = quick_profile
+    assert study["settings"] == {
+        "friction_scaling": "curve",
+        "turn_hand_wheel_deg": 20.0,
+        "ms_sigma_star": "kinematic",
+        "abs_config": "bosch_paper.yaml",
+        "profile": "paper",
+    }
+    d2 = {r["model"]: r["dry_m"] for r in t["table2"]}
+    d4 = {r["model"]: r["dry_m"] for r in t["table4"]}
+    for mo in paper.MODELS:
+        assert d2[mo] == pytest.approx(PROFILE_T2_DRY[mo], rel=TOL_D)
+        assert d4[mo] == pytest.approx(PROFILE_T4_DRY[mo], rel=TOL_D)
+        for d, tab in ((d2, paper.PAPER_TABLE2), (d4, paper.PAPER_TABLE4)):
+            # within +-10 % except the contact mass in the turn (+10.9 % with this set)
+            assert abs(d[mo] / tab[mo][0] - 1.0) < 0.11
+    # the study's finding on dry: the stretched string brakes longest in the turn, clearly
+    assert d4["stretched_string"] > 1.08 * max(d4["modified_string"], d4["contact_mass"])
+
+
+def test_profile_and_overrides_are_validated():
+    from abs_gym.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="profile must be one of default, paper"):
+        paper.run_study(quick=True, progress=False, profile="fast")
+    with pytest.raises(ConfigError, match="ms_sigma_star must be one of"):
+        paper.run_study(quick=True, progress=False, ms_sigma_star="exact")
