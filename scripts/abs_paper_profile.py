@@ -105,11 +105,12 @@ def main():
     ap.add_argument("--w-find", type=float, default=2.0, help="weight of the findings penalty")
     ap.add_argument("--ensemble", default=None, metavar="YAML", help="neighbourhood of a config")
     ap.add_argument("--spread", type=float, default=0.05, help="relative spread of --ensemble")
+    ap.add_argument("--ms", default="kinematic", help="sigma_star of the modified string")
     a = ap.parse_args()
     if a.ensemble:
         return ensemble(a)
     rng = np.random.default_rng(a.seed)
-    sims, scens = profile_sims(a.hw)
+    sims, scens = profile_sims(a.hw, a.ms)
     centre = json.loads(a.around) if a.around else None
     with open(a.out, "a") as fh:
         for _ in range(a.n):
@@ -134,7 +135,7 @@ def ensemble(a) -> None:
 
     base = BoschAbsParams.from_yaml(a.ensemble)
     rng = np.random.default_rng(a.seed)
-    sims, scens = profile_sims(a.hw)
+    sims, scens = profile_sims(a.hw, a.ms)
     rows = []
     with open(a.out, "w") as fh:
         for _ in range(a.n):
