@@ -48,7 +48,7 @@ def pq(tyre, implicit):
 
 
 def test_option_is_validated_and_packed(tyre, implicit):
-    assert SIGMA_STAR_MODES == ("explicit", "implicit")
+    assert SIGMA_STAR_MODES == ("explicit", "implicit", "kinematic")
     assert default_transient().sigma_star == "explicit"
     assert default_transient().pack(tyre)[tr.Q_SIGMA_STAR] == 0.0
     assert implicit.pack(tyre)[tr.Q_SIGMA_STAR] == 1.0
