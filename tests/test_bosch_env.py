@@ -84,3 +84,19 @@ def test_bosch_policy_rejects_mismatched_period():
     with pytest.raises(ValueError, match="ECU period"):
         env.reset(seed=0)
         BoschAbsPolicy().reset(env)
+
+
+def test_env_takes_abs_params_as_object_or_yaml_path():
+    """``abs_params`` (the ABS whose filter, radius and period the env's observation uses) may be
+    a BoschAbsParams or a YAML path, as the other plant parameters; anything else is an error."""
+    from abs_gym._paths import config_path
+    from abs_gym.errors import ConfigError
+    from abs_gym.params.abs import BoschAbsParams
+
+    path = config_path("abs", "bosch_paper.yaml")
+    want = BoschAbsParams.from_yaml(path)
+    for value in (str(path), path, want):
+        env = AbsBrakingEnv(abs_params=value)
+        np.testing.assert_array_equal(env.core.batch.qa, want.pack())
+    with pytest.raises(ConfigError, match="abs_params must be a BoschAbsParams or a YAML path"):
+        AbsBrakingEnv(abs_params=3.0)

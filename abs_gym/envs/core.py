@@ -134,7 +134,13 @@ class BrakingCore:
         self.privileged = bool(privileged)
         self.options: OptionSet = parse_options(tyre_model, surface, manoeuvre, speed)
         self.weights = _weights(reward_weights)
-        bosch = BoschAbs(abs_params) if abs_params is not None else BoschAbs()
+        from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
+        from abs_gym.sim.simulator import _param
+
+        bosch = BoschAbs(
+            _param(abs_params, BoschAbsParams, default_bosch_abs, BoschAbsParams.from_yaml,
+                   "abs_params")
+        )  # fmt: skip
         kw = {} if dt is None else {"dt": dt}
         self.batch = VehicleBatch(
             self.n,
