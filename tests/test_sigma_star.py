@@ -127,10 +127,10 @@ def test_deflection_beyond_friction_slides_and_stays_finite(pq):
     assert np.all(np.isfinite(s)) and abs(s[0]) < 1e-6
 
 
-def test_tyre_init_is_steady_state(pq):
-    p, q = pq
+def _assert_init_is_steady_state(p, q, cases):
+    """tyre_init at (uw, kappa, alpha) gives zero deflection rates and the steady MF force."""
     ds = np.empty(6)
-    for uw, kap, alpha in ((U70, -0.1, 0.05), (3.0, -0.3, -0.1), (40.0, 0.05, 0.0)):
+    for uw, kap, alpha in cases:
         s = np.zeros(6)
         vsx, vw = -kap * uw, uw * math.tan(alpha)
         tr.tyre_init(MS, s, uw, vw, vsx, FZ, 0.0, 1.0, 1.0, p, q)
@@ -139,10 +139,21 @@ def test_tyre_init_is_steady_state(pq):
         np.testing.assert_allclose(ds[:2], 0.0, atol=1e-8)
 
 
-@pytest.mark.parametrize("kappa, alpha", [(-0.05, 0.0), (-0.3, 0.0), (-0.1, 0.06), (0.0, -0.15)])
-def test_constant_slip_converges_to_steady_state(implicit, kappa, alpha):
+def test_tyre_init_is_steady_state(pq):
+    _assert_init_is_steady_state(*pq, ((U70, -0.1, 0.05), (3.0, -0.3, -0.1), (40.0, 0.05, 0.0)))
+
+
+@pytest.mark.parametrize(
+    "closure, kappa, alpha",
+    [("implicit", -0.05, 0.0), ("implicit", -0.3, 0.0), ("implicit", -0.1, 0.06),
+     ("implicit", 0.0, -0.15), ("kinematic", -0.05, 0.0), ("kinematic", -0.8, 0.0),
+     ("kinematic", -0.1, 0.06), ("kinematic", 0.0, -0.15)],
+)  # fmt: skip
+def test_constant_slip_converges_to_steady_state(closure, kappa, alpha):
+    """The implicit closure only up to the maximum of sigma* kappa' (see below)."""
+    transient = dataclasses.replace(default_transient(), sigma_star=closure)
     res = run_rig("modified_string", 1.0, 1e-3, uw=U70, kappa=kappa, vw=U70 * math.tan(alpha),
-                  fz=FZ, transient=implicit)  # fmt: skip
+                  fz=FZ, transient=transient)  # fmt: skip
     assert res.fx[-1] == pytest.approx(res.fx_steady[-1], rel=2e-5, abs=1e-3)
     assert res.fy[-1] == pytest.approx(res.fy_steady[-1], rel=2e-5, abs=1e-3)
     assert res.kappa_transient[-1] == pytest.approx(kappa, abs=1e-6)
@@ -219,26 +230,10 @@ def test_kinematic_rhs_matches_reference(tyre, kinematic):
         np.testing.assert_allclose(f[:2], [float(x) for x in f_ref[:2]], rtol=1e-9)
 
 
-@pytest.mark.parametrize("kappa, alpha", [(-0.05, 0.0), (-0.8, 0.0), (-0.1, 0.06), (0.0, -0.15)])
-def test_kinematic_constant_slip_converges_to_steady_state(kinematic, kappa, alpha):
-    res = run_rig("modified_string", 1.0, 1e-3, uw=U70, kappa=kappa, vw=U70 * math.tan(alpha),
-                  fz=FZ, transient=kinematic)  # fmt: skip
-    assert res.fx[-1] == pytest.approx(res.fx_steady[-1], rel=2e-5, abs=1e-3)
-    assert res.fy[-1] == pytest.approx(res.fy_steady[-1], rel=2e-5, abs=1e-3)
-    assert res.kappa_transient[-1] == pytest.approx(kappa, abs=1e-6)
-
-
 def test_kinematic_init_is_steady_state_and_standstill_is_finite(tyre, kinematic):
     p = np.ascontiguousarray(tyre.pack())
     q = kinematic.pack(tyre)
-    ds = np.empty(6)
-    for uw, kap, alpha in ((U70, -0.1, 0.05), (3.0, -0.8, -0.1), (40.0, 0.05, 0.0)):
-        s = np.zeros(6)
-        vsx, vw = -kap * uw, uw * math.tan(alpha)
-        tr.tyre_init(MS, s, uw, vw, vsx, FZ, 0.0, 1.0, 1.0, p, q)
-        f = tr.tyre_rhs(MS, s, uw, vw, vsx, FZ, 0.0, 1.0, 1.0, p, q, ds)
-        np.testing.assert_allclose(f, mf_forces(p, FZ, kap, alpha, 0.0, 1.0, 1.0), rtol=1e-8)
-        np.testing.assert_allclose(ds[:2], 0.0, atol=1e-8)
+    _assert_init_is_steady_state(p, q, ((U70, -0.1, 0.05), (3.0, -0.8, -0.1), (40.0, 0.05, 0.0)))
     # a wheel spinning at standstill: the slip is limited, the step stays finite
     s = np.zeros(6)
     for _ in range(1000):

@@ -727,17 +727,14 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     u1 = s[S_U1]
     v1 = s[S_V1]
     ck = ca = eps = 0.0
-    if model == MODEL_STRETCHED_STRING:
-        # exact for inputs held over dt: du1/dt = -vsx - (|U|/sk) u1
-        ak = auw / sk
-        aa = auw / sa
-        fk = -vsx - ak * u1
-        fa = vsy - aa * v1
-    elif q[Q_SIGMA_STAR] > 1.5:
-        # sigma* from the inputs (held over dt): linear in u1, v1, exact exponential step
-        ck, ca = _stiffnesses_ld(ld)
-        eps = q[Q_EPS_F]
-        sks, sas = _kinematic_lengths(sk, sa, ck, ca, eps, auw, vsx, vsy, p, ld)
+    sks, sas = sk, sa
+    if model == MODEL_STRETCHED_STRING or q[Q_SIGMA_STAR] > 1.5:
+        # exact for inputs held over dt: du1/dt = -vsx - (|U|/sigma) u1, sigma = sigma0 or, for
+        # the "kinematic" modified string, sigma* from the inputs
+        if model != MODEL_STRETCHED_STRING:
+            ck, ca = _stiffnesses_ld(ld)
+            eps = q[Q_EPS_F]
+            sks, sas = _kinematic_lengths(sk, sa, ck, ca, eps, auw, vsx, vsy, p, ld)
         ak = auw / sks
         aa = auw / sas
         fk = -vsx - ak * u1
@@ -789,10 +786,7 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     for i in range(2, N_TYRE_STATE):
         s[i] = 0.0
     # rim forces at the new state (as _eval)
-    if model == MODEL_STRETCHED_STRING:
-        kt = u1 / sk
-        ta = v1 / sa
-    elif q[Q_SIGMA_STAR] > 1.5:
+    if model == MODEL_STRETCHED_STRING or q[Q_SIGMA_STAR] > 1.5:
         kt = u1 / sks
         ta = v1 / sas
     elif q[Q_SIGMA_STAR] > 0.5:
