@@ -567,6 +567,14 @@ def findings(t: dict, surfaces) -> list:
                 ),
             }
         )
+        rows.append(
+            {
+                "finding": f"turn {r['surface']} {r['model']}: ABS keeps the car on its path "
+                "(max lateral deviation from the brake-point circle with ABS < half of without)",
+                "value": f"ABS {r['abs_max_lat_dev_m']} / no ABS {r['no_abs_max_lat_dev_m']} m",
+                "holds": bool(r["abs_max_lat_dev_m"] < 0.5 * r["no_abs_max_lat_dev_m"]),
+            }
+        )
     return rows
 
 

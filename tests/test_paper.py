@@ -215,6 +215,14 @@ def test_finding_abs_keeps_the_car_steerable_in_the_turn(quick):
         assert r["abs_max_lat_dev_m"] < 0.3 * r["no_abs_max_lat_dev_m"], r
 
 
+def test_findings_report_path_keeping_per_turn_case(quick):
+    """The findings table has, for each turn case, the lateral-deviation measure of
+    steerability (the heading change alone fails in a mild turn, where a locked car yaws)."""
+    _, t = quick
+    rows = [r for r in paper.findings(t, ("dry",)) if "keeps the car on its path" in r["finding"]]
+    assert len(rows) == 3 and all(r["holds"] for r in rows)
+
+
 def test_string_low_speed_damper_is_outside_the_abs_range(quick):
     """docs/paper.md, experiment (a): the string models' low-speed damper acts below v_low only,
     where the ABS is already off, so switching it off leaves the stretched string's ABS stops
