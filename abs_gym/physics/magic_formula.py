@@ -322,12 +322,12 @@ def _kya(p, fz, gamma):
     )
 
 
-@njit(cache=True)
-def _fy0(p, fz, dfz, alpha, gamma, lmuy):
-    """Pure lateral slip Fy0 (4.E19-4.E30; MF 6.1 camber path via Kyg0).
+@njit(cache=True, inline="always")
+def _fy_load(p, fz, dfz, gamma, lmuy):
+    """Load/camber terms of pure lateral slip Fy0 (4.E19-4.E30; MF 6.1 camber path via Kyg0).
 
-    Returns (fy0, muy, kya, by, cy, shy, svy).
-    """
+    Returns (kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by), the lateral fields of
+    :class:`MfLoad` and the camber ``gs`` of the combined-slip SVyk."""
     mf61 = p[I_FORMAT] > 0.5
     dpi = p[I_DPI]
     kya = _kya(p, fz, gamma)
@@ -345,12 +345,9 @@ def _fy0(p, fz, dfz, alpha, gamma, lmuy):
             * (1.0 - p[I_PDY3] * gamma * gamma)
             * lmuy
         )
-        ay = alpha + shy
-        ey = (
-            (p[I_PEY1] + p[I_PEY2] * dfz)
-            * (1.0 + p[I_PEY5] * gamma * gamma - (p[I_PEY3] + p[I_PEY4] * gamma) * _sign(ay))
-            * p[I_LEY]
-        )
+        ey_cam = 1.0 + p[I_PEY5] * gamma * gamma
+        ey_g = p[I_PEY3] + p[I_PEY4] * gamma
+        gs = gamma
     else:
         gy = gamma * p[I_LGAY]
         shy = (p[I_PHY1] + p[I_PHY2] * dfz) * p[I_LHY] + p[I_PHY3] * gy
@@ -360,17 +357,24 @@ def _fy0(p, fz, dfz, alpha, gamma, lmuy):
             * lmuy
         )
         muy = (p[I_PDY1] + p[I_PDY2] * dfz) * (1.0 - p[I_PDY3] * gy * gy) * lmuy
-        ay = alpha + shy
-        ey = (
-            (p[I_PEY1] + p[I_PEY2] * dfz)
-            * (1.0 - (p[I_PEY3] + p[I_PEY4] * gy) * _sign(ay))
-            * p[I_LEY]
-        )
-    if ey > 1.0:
-        ey = 1.0
+        ey_cam = 1.0
+        ey_g = p[I_PEY3] + p[I_PEY4] * gy
+        gs = gamma * p[I_LGAY]
+    ey_poly = p[I_PEY1] + p[I_PEY2] * dfz
     dy = muy * fz
     by = kya / _nz(cy * dy)
-    return _mf(by, cy, dy, ey, ay) + svy, muy, kya, by, cy, shy, svy
+    return kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by
+
+
+@njit(cache=True)
+def _fy0(p, fz, dfz, alpha, gamma, lmuy):
+    """Pure lateral slip Fy0 (4.E19-4.E30) at load ``fz`` and camber ``gamma``."""
+    kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by = _fy_load(p, fz, dfz, gamma, lmuy)
+    ay = alpha + shy
+    ey = ey_poly * (ey_cam - ey_g * _sign(ay)) * p[I_LEY]
+    if ey > 1.0:
+        ey = 1.0
+    return _mf(by, cy, dy, ey, ay) + svy
 
 
 class MfLoad(NamedTuple):
@@ -429,7 +433,7 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
     lmuy = p[I_LMUY] * mu_y
     dpi = p[I_DPI]
     g2 = gamma * gamma if mf61 else 0.0
-    # Fx0 (as _fx0)
+    # Fx0
     if mf61:
         gx = gamma
         lmux_v = _degressive(lmux)
@@ -450,40 +454,8 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
     shx = (p[I_PHX1] + p[I_PHX2] * dfz) * p[I_LHX]
     svx = fz * (p[I_PVX1] + p[I_PVX2] * dfz) * p[I_LVX] * lmux_v
     ex_poly = p[I_PEX1] + p[I_PEX2] * dfz + p[I_PEX3] * dfz * dfz
-    # Fy0 (as _fy0)
-    kya = _kya(p, fz, gamma)
-    kyap = _nz(kya)
-    cy = p[I_PCY1] * p[I_LCY]
-    if mf61:
-        lmuy_v = _degressive(lmuy)
-        svyg = fz * (p[I_PVY3] + p[I_PVY4] * dfz) * gamma * p[I_LKYC] * lmuy_v
-        kyg0 = fz * (p[I_PKY6] + p[I_PKY7] * dfz) * (1.0 + p[I_PPY5] * dpi) * p[I_LKYC]
-        shy = (p[I_PHY1] + p[I_PHY2] * dfz) * p[I_LHY] + (kyg0 * gamma - svyg) / kyap
-        svy = fz * (p[I_PVY1] + p[I_PVY2] * dfz) * p[I_LVY] * lmuy_v + svyg
-        muy = (
-            (p[I_PDY1] + p[I_PDY2] * dfz)
-            * (1.0 + p[I_PPY3] * dpi + p[I_PPY4] * dpi * dpi)
-            * (1.0 - p[I_PDY3] * gamma * gamma)
-            * lmuy
-        )
-        ey_cam = 1.0 + p[I_PEY5] * gamma * gamma
-        ey_g = p[I_PEY3] + p[I_PEY4] * gamma
-        gs = gamma
-    else:
-        gy = gamma * p[I_LGAY]
-        shy = (p[I_PHY1] + p[I_PHY2] * dfz) * p[I_LHY] + p[I_PHY3] * gy
-        svy = (
-            fz
-            * ((p[I_PVY1] + p[I_PVY2] * dfz) * p[I_LVY] + (p[I_PVY3] + p[I_PVY4] * dfz) * gy)
-            * lmuy
-        )
-        muy = (p[I_PDY1] + p[I_PDY2] * dfz) * (1.0 - p[I_PDY3] * gy * gy) * lmuy
-        ey_cam = 1.0
-        ey_g = p[I_PEY3] + p[I_PEY4] * gy
-        gs = gamma * p[I_LGAY]
-    ey_poly = p[I_PEY1] + p[I_PEY2] * dfz
-    dy = muy * fz
-    by = kya / _nz(cy * dy)
+    # Fy0
+    kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by = _fy_load(p, fz, dfz, gamma, lmuy)
     # combined slip
     exa = p[I_REX1] + p[I_REX2] * dfz
     if exa > 1.0:
@@ -578,7 +550,7 @@ def mf_limit_alpha(p, alpha):
     return _clip(alpha, p[I_ALPMIN], p[I_ALPMAX])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mf_fx_fy_at(p, ld, kappa, alpha):
     """(fx, fy) of :func:`mf_forces` at the load terms ``ld`` (same operations)."""
     if not ld.ok:
@@ -679,7 +651,7 @@ def _mz(p, ld, kappa, alpha, fx, fy, gyk, svyk):
             * lmuy
         )
         # MF 6.1: the moment arm acts on Fy at zero camber
-        fy0g0, _m, _k, _b, _c, _s, _v = _fy0(p, fz, dfz, alpha, 0.0, lmuy)
+        fy0g0 = _fy0(p, fz, dfz, alpha, 0.0, lmuy)
         fyp = gyk * fy0g0
     else:
         gz = gamma * p[I_LGAZ]

@@ -128,6 +128,7 @@ from abs_gym.physics.magic_formula import (
     mf_forces,
     mf_forces_at,
     mf_fx_combined,
+    mf_fx_fy_at,
     mf_fy_combined,
     mf_kappa_terms,
     mf_limit_alpha,
@@ -263,19 +264,6 @@ def _sigma_star(s0, f, c, eps, x):
     return s0 * (abs(f) + c * eps) / (c * (abs(x) + eps))
 
 
-@njit(cache=True, inline="always")
-def _mf_fx_fy(p, ld, kappa, alpha):
-    """(fx, fy) of ``mf_forces`` at the load terms ``ld`` (the same operations)."""
-    if not ld.ok:
-        return 0.0, 0.0
-    kappa = mf_limit_kappa(p, kappa)
-    alpha = mf_limit_alpha(p, alpha)
-    kt = mf_kappa_terms(p, ld, kappa)
-    at = mf_alpha_terms(p, ld, alpha)
-    fy, _, _ = mf_fy_combined(p, ld, at, kappa, kt[3])
-    return mf_fx_combined(p, ld, kt, alpha) * ld.scale, fy * ld.scale
-
-
 @njit(cache=True)
 def _modified_slips(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     """Transient slips (kappa', tan alpha') of the modified string, eqs (14), (17), (19), (20).
@@ -283,7 +271,7 @@ def _modified_slips(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     ``ld`` = ``mf_load_terms(p, fz, gamma, mu_x, mu_y)``."""
     x = u1 / sk0
     y = v1 / sa0
-    fx0, fy0 = _mf_fx_fy(p, ld, x, math.atan(y))
+    fx0, fy0 = mf_fx_fy_at(p, ld, x, math.atan(y))
     sks = _sigma_star(sk0, fx0, ck, eps, x)  # eq (17)
     sas = _sigma_star(sa0, fy0, ca, eps, y)  # eq (14)
     return u1 / sks, v1 / sas  # eqs (20), (19)
@@ -432,7 +420,7 @@ def _kinematic_lengths(sk0, sa0, ck, ca, eps, auw, vsx, vsy, p, ld):
         tal = vsy / auw
     else:
         tal = lim if vsy > 0.0 else -lim
-    fx, fy = _mf_fx_fy(p, ld, kap, math.atan(tal))
+    fx, fy = mf_fx_fy_at(p, ld, kap, math.atan(tal))
     return _sigma_star(sk0, fx, ck, eps, kap), _sigma_star(sa0, fy, ca, eps, tal)
 
 
@@ -693,7 +681,7 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     _lu6_solve(a, piv, k1)
     for i in range(n):
         y1[i] = s[i] + dt * k1[i]
-    fxc, fyc = _mf_fx_fy(p, ld, y1[S_KAPPA_C], math.atan(y1[S_ALPHA_C]))
+    fxc, fyc = mf_fx_fy_at(p, ld, y1[S_KAPPA_C], math.atan(y1[S_ALPHA_C]))
     if w > 0.0:
         fxc -= w * f0x
         fyc -= w * f0y
