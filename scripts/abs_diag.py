@@ -1,24 +1,22 @@
 """Diagnostics for the ABS calibration: one closed-loop run with the controller state traced.
 
-``run(scenario, model, surface, abs_params=None, **sim_kw)`` -> (Result-like dict of traces,
-metrics, phases (n, 3), alpha (n, 4), vveh (n,)). Same loop as ``Simulator.run`` (it calls the
-same ``run_one``), but keeps the recorded ABS block of the state.
+``run(scenario, model, surface, ctrl=None, abs_on=True, dt=1e-3, **scen_kw)`` -> (traces,
+metrics), the traces of ``Simulator.run`` plus the ABS controller's phases (n, 3), filtered
+wheel accelerations (n, 5), speed estimate (n,) and cycle counts (n, 3), read from the recorded
+states (``Simulator.run(..., keep_states=True)``).
 """
 
 from __future__ import annotations
 
-import math
 import sys
 
 import numpy as np
 
 from abs_gym.physics import abs_bosch as K
 from abs_gym.physics import state as S
-from abs_gym.physics.integrate import init_state, run_one
 from abs_gym.sim.controllers import BoschAbs
-from abs_gym.sim.metrics import compute_metrics
 from abs_gym.sim.scenarios import get_scenario
-from abs_gym.sim.simulator import Simulator, check_ecu_period, traces_from_record
+from abs_gym.sim.simulator import Simulator
 
 _SIMS: dict = {}
 
@@ -29,43 +27,8 @@ def run(scenario, model, surface, ctrl=None, abs_on=True, dt=1e-3, **scen_kw):
         sim = _SIMS[dt] = Simulator(dt=dt)
     scen = get_scenario(scenario, **scen_kw)
     ctrl = ctrl if ctrl is not None else BoschAbs()
-    qa = ctrl.packed
-    if abs_on:
-        check_ecu_period(qa, sim.dt)
-    rs = sim.row_settings(scen, model, surface, abs_on)
-    x = np.zeros(S.N_STATE)
-    init_state(x, rs, sim.pv, sim.p, sim.q, qa, scen.v0)
-    st, sv = scen.steer_program()
-    pt, pvv = scen.pressure_program()
-    n_steps = int(math.ceil(scen.t_max / sim.dt - 1e-9))
-    rec = np.empty((n_steps + 2, S.N_STATE))
-    rec[0] = x
-    cmd = np.ones(4)
-    k, n_rec, bad = run_one(
-        x,
-        rs,
-        sim.pv,
-        sim.p,
-        sim.q,
-        sim.qb,
-        qa,
-        st,
-        sv,
-        pt,
-        pvv,
-        cmd,
-        sim.dt,
-        n_steps,
-        1,
-        rec[1:],
-        scen.t_brake + 0.05,
-        scen.v_stop,
-    )
-    if bad >= 0:
-        raise RuntimeError(f"bad slot {bad}")
-    rec = rec[: n_rec + 1]
-    tr = traces_from_record(rec)
-    m = compute_metrics(tr, scen.t_brake, scen.v_stop)
+    r = sim.run(scen, model, surface, ctrl if abs_on else None, keep_states=True)
+    tr, m, rec = r.traces, r.metrics, r.states
     a = rec[:, S.S_ABS : S.S_ABS + K.ABS_N_STATE]
     tr["phase"] = np.stack([a[:, K.CS_CH + c * K.CH_N + K.CH_PHASE] for c in range(3)], axis=1)
     tr["abs_alpha"] = np.concatenate(

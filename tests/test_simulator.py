@@ -349,3 +349,15 @@ def test_batch_follows_programmes_and_continuous_commands():
         b.step(np.ones((3, 4)))
     with pytest.raises(ConfigError, match="p_master"):
         b.step(np.ones((2, 4)), p_master=-1.0)
+
+
+def test_keep_states_returns_the_recorded_rows():
+    sim = Simulator()
+    r0 = sim.run("straight", "contact_mass", "dry", BoschAbs())
+    r1 = sim.run("straight", "contact_mass", "dry", BoschAbs(), keep_states=True)
+    assert r0.states is None
+    assert r1.states.shape == (len(r1.traces["t"]), S.N_STATE)
+    np.testing.assert_array_equal(r1.states[:, S.S_OMEGA : S.S_OMEGA + 4], r1.traces["omega"])
+    for k in r0.traces:
+        np.testing.assert_array_equal(r0.traces[k], r1.traces[k])
+    assert r0.metrics == r1.metrics

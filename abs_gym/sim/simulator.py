@@ -136,6 +136,8 @@ class Result:
     ``traces``: NumPy arrays keyed by name, all sampled at ``traces["t"]``; per-wheel arrays
     have shape (n, 4) in the order FL FR RL RR (see :func:`traces_from_record` for the keys
     and units). ``metrics``: floats (and the bool ``stopped``), see :mod:`abs_gym.sim.metrics`.
+    ``states``: the recorded state rows (n, N_STATE) of :mod:`abs_gym.physics.state` (e.g. the
+    ABS controller's internal state) when ``Simulator.run(..., keep_states=True)``, else None.
     """
 
     scenario: Scenario
@@ -145,6 +147,7 @@ class Result:
     dt: float
     traces: dict
     metrics: dict
+    states: np.ndarray | None = None
 
     def __repr__(self) -> str:
         m = self.metrics
@@ -302,8 +305,18 @@ class Simulator:
         rs[S.RS_TYRE_SIDE : S.RS_TYRE_SIDE + 4] = tyre_sides(self.tyre)
         return rs
 
-    def run(self, scenario, tyre_model, surface, controller=None, record_every: int = 1) -> Result:
-        """Run one scenario; returns a :class:`Result` (raises SimulationError on NaN/runaway)."""
+    def run(
+        self,
+        scenario,
+        tyre_model,
+        surface,
+        controller=None,
+        record_every: int = 1,
+        keep_states: bool = False,
+    ) -> Result:
+        """Run one scenario; returns a :class:`Result` (raises SimulationError on NaN/runaway).
+
+        ``keep_states``: also return the recorded state rows as ``Result.states``."""
         scenario = get_scenario(scenario)
         model = TyreModel.parse(tyre_model)
         surface = resolve_surface(surface)
@@ -346,7 +359,8 @@ class Simulator:
         rec = rec[: n_rec + 1]
         traces = traces_from_record(rec)
         metrics = compute_metrics(traces, scenario.t_brake, scenario.v_stop)
-        return Result(scenario, model, surface, cname, self.dt, traces, metrics)
+        states = rec if keep_states else None
+        return Result(scenario, model, surface, cname, self.dt, traces, metrics, states)
 
 
 def simulate(scenario, tyre_model, surface, controller=None, **overrides) -> Result:
