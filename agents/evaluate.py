@@ -192,7 +192,9 @@ def resolve_policy(policy: Any):
 # ---- running ------------------------------------------------------------------------------
 
 
-def run_episode(env, policy, case: Case) -> dict[str, Any]:
+def run_episode(env, policy, case: Case, on_step=None) -> dict[str, Any]:
+    """One episode of ``policy`` on ``case``; returns its score row. ``on_step()``, if given, is
+    called after the reset and after every step (to record traces)."""
     obs, info = env.reset(
         seed=case.seed,
         options={
@@ -202,10 +204,14 @@ def run_episode(env, policy, case: Case) -> dict[str, Any]:
         },
     )
     policy.reset(env)
+    if on_step is not None:
+        on_step()
     ret, steps = 0.0, 0
     while True:
         action, _ = policy.predict(obs)
         obs, reward, terminated, truncated, info = env.step(action)
+        if on_step is not None:
+            on_step()
         ret += float(reward)
         steps += 1
         if terminated or truncated:
@@ -471,28 +477,13 @@ def record_episode(policy: Any, case: Case, env_kwargs: dict | None = None) -> d
         h["Y"].append(x[S.S_Y])
 
     try:
-        obs, info = env.reset(
-            seed=case.seed,
-            options={
-                "tyre_model": case.tyre_model,
-                "surface": case.surface,
-                "manoeuvre": case.manoeuvre,
-            },
-        )
-        pol.reset(env)
-        rec()
-        while True:
-            action, _ = pol.predict(obs)
-            obs, _, te, tr, info = env.step(action)
-            rec()
-            if te or tr:
-                break
+        row = run_episode(env, pol, case, on_step=rec)
     finally:
         env.close()
     out = {k: np.asarray(v) for k, v in h.items()}
     out["t"] = out["t"] - out["t"][0]
     out["name"] = getattr(pol, "name", "policy")
-    out["braking_distance_m"] = float(info.get("braking_distance_m", math.nan))
+    out["braking_distance_m"] = row["braking_distance_m"]
     return out
 
 
