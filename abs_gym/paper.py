@@ -521,39 +521,24 @@ def findings(t: dict, surfaces) -> list:
         sel = {r["model"]: r for r in osc if r["scenario"] == "straight" and r["surface"] == su}
         if len(sel) < 3:
             continue
-        ss = sel["stretched_string"]["pos_slip_excursions_2_5mps"]
-        oth = max(sel[mo]["pos_slip_excursions_2_5mps"] for mo in MODELS[1:])
-        rows.append(
-            {
-                "finding": f"straight {su}: low-speed positive-slip excursions, stretched "
-                "string > others",
-                "value": "SS/MS/CM "
-                + "/".join(str(sel[mo]["pos_slip_excursions_2_5mps"]) for mo in MODELS),
-                "holds": bool(ss > oth),
-            }
-        )
-        ss = sel["stretched_string"]["max_pos_slip_2_5mps"]
-        cm = sel["contact_mass"]["max_pos_slip_2_5mps"]
-        rows.append(
-            {
-                "finding": f"straight {su}: largest positive slip at 2-5 m/s, stretched string > "
-                "contact mass",
-                "value": "SS/MS/CM "
-                + "/".join(f"{sel[mo]['max_pos_slip_2_5mps']:.3f}" for mo in MODELS),
-                "holds": bool(ss > cm),
-            }
-        )
-        ss = sel["stretched_string"]["wheel_speed_fluct_2_5mps"]
-        cm = sel["contact_mass"]["wheel_speed_fluct_2_5mps"]
-        rows.append(
-            {
-                "finding": f"straight {su}: wheel-speed fluctuation about the vehicle speed at "
-                "2-5 m/s (std, m/s), stretched string > contact mass",
-                "value": "SS/MS/CM "
-                + "/".join(f"{sel[mo]['wheel_speed_fluct_2_5mps']:.3f}" for mo in MODELS),
-                "holds": bool(ss > cm),
-            }
-        )
+        for key, what, fmt, versus in (
+            ("pos_slip_excursions_2_5mps", "low-speed positive-slip excursions", "{}", "others"),
+            ("max_pos_slip_2_5mps", "largest positive slip at 2-5 m/s", "{:.3f}", "contact mass"),
+            ("wheel_speed_fluct_2_5mps", "wheel-speed fluctuation about the vehicle speed at "
+             "2-5 m/s (std, m/s)", "{:.3f}", "contact mass"),
+        ):  # fmt: skip
+            ss = sel["stretched_string"][key]
+            if versus == "others":
+                ref = max(sel[mo][key] for mo in MODELS[1:])
+            else:
+                ref = sel["contact_mass"][key]
+            rows.append(
+                {
+                    "finding": f"straight {su}: {what}, stretched string > {versus}",
+                    "value": "SS/MS/CM " + "/".join(fmt.format(sel[mo][key]) for mo in MODELS),
+                    "holds": bool(ss > ref),
+                }
+            )
     for r in t["abs_vs_no_abs"]:
         if r["scenario"] != "turn":
             continue
