@@ -223,6 +223,31 @@ def _abs_params(abs_config):
     return BoschAbsParams.from_yaml(p)
 
 
+def study_simulators(friction_scaling: str = "peak", ms_sigma_star: str = "explicit") -> dict:
+    """``{(surface, model): Simulator}`` of the study with the default car, brakes and
+    transient parameters: the tyre scaled per surface with ``"curve"`` friction scaling
+    (:func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static wheel load) and the
+    modified string's ``sigma_star``; settings equal to the defaults share one Simulator."""
+    from abs_gym.params.transient import default_transient
+
+    sim = Simulator()
+    ms_tr = dataclasses.replace(default_transient(), sigma_star=ms_sigma_star)
+    sims = {}
+    for su in SURFACES:
+        tyre = sim.tyre
+        if friction_scaling == "curve":
+            fz = float(np.mean(sim.vehicle.static_wheel_loads))
+            tyre = curve_scaled_tyre(sim.tyre, load_surface(su), fz)
+        for mo in MODELS:
+            tr = ms_tr if mo == "modified_string" else sim.transient
+            if tyre is sim.tyre and tr == sim.transient:
+                sims[su, mo] = sim
+            else:
+                sims[su, mo] = Simulator(vehicle=sim.vehicle, tyre=tyre, transient=tr,
+                                         brakes=sim.brakes)  # fmt: skip
+    return sims
+
+
 def run_study(
     quick: bool = False,
     progress: bool = True,
@@ -248,7 +273,7 @@ def run_study(
     ``BoschAbsParams``)."""
     from tqdm import tqdm
 
-    from abs_gym.params.transient import SIGMA_STAR_MODES, default_transient
+    from abs_gym.params.transient import SIGMA_STAR_MODES
 
     if profile not in PROFILES:
         raise ConfigError(f"profile must be one of {', '.join(PROFILES)}, got {profile!r}")
@@ -273,21 +298,7 @@ def run_study(
         raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
     turn = "turn" if hw == 90.0 else get_scenario("turn", hand_wheel=-math.radians(hw))
     ctrl = BoschAbs(_abs_params(st["abs_config"]))
-    sim = Simulator()
-    ms_tr = dataclasses.replace(default_transient(), sigma_star=st["ms_sigma_star"])
-    sims = {}
-    for su in SURFACES:
-        tyre = sim.tyre
-        if st["friction_scaling"] == "curve":
-            fz = float(np.mean(sim.vehicle.static_wheel_loads))
-            tyre = curve_scaled_tyre(sim.tyre, load_surface(su), fz)
-        for mo in MODELS:
-            tr = ms_tr if mo == "modified_string" else sim.transient
-            if tyre is sim.tyre and tr == sim.transient:
-                sims[su, mo] = sim
-            else:
-                sims[su, mo] = Simulator(vehicle=sim.vehicle, tyre=tyre, transient=tr,
-                                         brakes=sim.brakes)  # fmt: skip
+    sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"])
     cases = _cases(quick)
     n_steps = 4 if quick else 12
     step_kw = dict(n_steps=n_steps, t_max=1.5 + 0.5 * n_steps + 0.2)
@@ -876,6 +887,7 @@ __all__ = [
     "low_speed_oscillation",
     "main",
     "run_study",
+    "study_simulators",
     "step_decay",
     "tables",
 ]

@@ -27,13 +27,10 @@ import math
 
 import numpy as np
 
-from abs_gym.paper import MODELS, PAPER_TABLE2, PAPER_TABLE4, SURFACES
+from abs_gym.paper import MODELS, PAPER_TABLE2, PAPER_TABLE4, SURFACES, study_simulators
 from abs_gym.params.abs import default_bosch_abs
-from abs_gym.params.surface import curve_scaled_tyre, load_surface
-from abs_gym.params.transient import default_transient
 from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.scenarios import get_scenario
-from abs_gym.sim.simulator import Simulator
 
 SPACE = {  # uniform ranges
     "decel_a": (60.0, 220.0),
@@ -49,18 +46,8 @@ SPACE = {  # uniform ranges
 
 
 def profile_sims(hw: float, ms_sigma_star: str = "kinematic", friction: str = "curve"):
-    base = Simulator()
-    fz = float(np.mean(base.vehicle.static_wheel_loads))
-    sims = {}
-    for su in SURFACES:
-        tyre = base.tyre
-        if friction == "curve":
-            tyre = curve_scaled_tyre(base.tyre, load_surface(su), fz)
-        for mo in MODELS:
-            tr = default_transient()
-            if mo == "modified_string":
-                tr = dataclasses.replace(tr, sigma_star=ms_sigma_star)
-            sims[mo, su] = Simulator(tyre=tyre, transient=tr)
+    sims = study_simulators(friction, ms_sigma_star)
+    sims = {(mo, su): sim for (su, mo), sim in sims.items()}
     turn = get_scenario("turn", hand_wheel=-math.radians(hw))
     return sims, {"straight": "straight", "turn": turn}
 
