@@ -228,8 +228,17 @@ def study_simulators(friction_scaling: str = "peak", ms_sigma_star: str = "expli
     transient parameters: the tyre scaled per surface with ``"curve"`` friction scaling
     (:func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static wheel load) and the
     modified string's ``sigma_star``; settings equal to the defaults share one Simulator."""
-    from abs_gym.params.transient import default_transient
+    from abs_gym.params.transient import SIGMA_STAR_MODES, default_transient
 
+    if friction_scaling not in FRICTION_SCALINGS:
+        raise ConfigError(
+            f"friction_scaling must be one of {', '.join(FRICTION_SCALINGS)}, "
+            f"got {friction_scaling!r}"
+        )
+    if ms_sigma_star not in SIGMA_STAR_MODES:
+        raise ConfigError(
+            f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, got {ms_sigma_star!r}"
+        )
     sim = Simulator()
     ms_tr = dataclasses.replace(default_transient(), sigma_star=ms_sigma_star)
     sims = {}
@@ -273,8 +282,6 @@ def run_study(
     ``BoschAbsParams``)."""
     from tqdm import tqdm
 
-    from abs_gym.params.transient import SIGMA_STAR_MODES
-
     if profile not in PROFILES:
         raise ConfigError(f"profile must be one of {', '.join(PROFILES)}, got {profile!r}")
     st = dict(PROFILES[profile])
@@ -283,22 +290,12 @@ def run_study(
                  ("abs_config", abs_config)):  # fmt: skip
         if v is not None:
             st[k] = v
-    if st["friction_scaling"] not in FRICTION_SCALINGS:
-        raise ConfigError(
-            f"friction_scaling must be one of {', '.join(FRICTION_SCALINGS)}, "
-            f"got {st['friction_scaling']!r}"
-        )
-    if st["ms_sigma_star"] not in SIGMA_STAR_MODES:
-        raise ConfigError(
-            f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, "
-            f"got {st['ms_sigma_star']!r}"
-        )
+    sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"])
     hw = st["turn_hand_wheel_deg"]
     if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
         raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
     turn = "turn" if hw == 90.0 else get_scenario("turn", hand_wheel=-math.radians(hw))
     ctrl = BoschAbs(_abs_params(st["abs_config"]))
-    sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"])
     cases = _cases(quick)
     n_steps = 4 if quick else 12
     step_kw = dict(n_steps=n_steps, t_max=1.5 + 0.5 * n_steps + 0.2)
