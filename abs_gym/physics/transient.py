@@ -287,12 +287,14 @@ def _g_of_slip(s0, f, c, eps, x):
 
 @njit(cache=True)
 def _fx_of(p, ld, k, a):
+    """Fx of :func:`mf_fx_fy_at` alone (``ld.ok`` assumed): the Newton solves need one force."""
     kk = mf_limit_kappa(p, k)
-    return mf_fx_combined(p, ld, mf_kappa_terms(p, ld, kk), a) * ld.scale
+    return mf_fx_combined(p, ld, mf_kappa_terms(p, ld, kk), mf_limit_alpha(p, a)) * ld.scale
 
 
 @njit(cache=True)
 def _fy_of(p, ld, k, a):
+    """Fy of :func:`mf_fx_fy_at` alone (``ld.ok`` assumed)."""
     kk = mf_limit_kappa(p, k)
     kt = mf_kappa_terms(p, ld, kk)
     at = mf_alpha_terms(p, ld, mf_limit_alpha(p, a))
@@ -864,8 +866,7 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         eps = q[Q_EPS_F]
         ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
         if ld.ok:
-            fx = _fx_of(p, ld, kap, math.atan(tal))
-            fy = _fy_of(p, ld, kap, math.atan(tal))
+            fx, fy = mf_fx_fy_at(p, ld, kap, math.atan(tal))
             s[S_U1] = _g_of_slip(sk, fx, ck, eps, kap)
             s[S_V1] = _g_of_slip(sa, fy, ca, eps, tal)
         return
