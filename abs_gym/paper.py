@@ -3,7 +3,7 @@
 Command line::
 
     python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|paper]
-                            [--friction-scaling peak|curve] [--turn-hand-wheel DEG]
+                            [--friction-scaling peak|curve|curve_file_sigma] [--turn-hand-wheel DEG]
                             [--ms-sigma-star explicit|implicit|kinematic] [--abs-config YAML]
 
 For each tyre model (stretched string, modified string, contact mass) x surface (dry, wet,
@@ -197,7 +197,7 @@ PROFILES = {
         "abs_config": "bosch.yaml",
     },
     "paper": {
-        "friction_scaling": "curve",
+        "friction_scaling": "curve_file_sigma",
         "turn_hand_wheel_deg": 20.0,
         "ms_sigma_star": "kinematic",
         "abs_config": "bosch_paper.yaml",
@@ -206,9 +206,11 @@ PROFILES = {
 """Settings of the reproduction. ``default``: the package defaults (the literal readings: LMUX
 scaling, the paper's 90 deg hand-wheel, sigma* at the linear string's slip, configs/abs/bosch.yaml).
 ``paper``: the readings under which the study's findings appear (docs/paper.md, "The paper
-profile"): the whole force-slip curve scaled with mu, a mild turn (the paper's modified string
-and contact mass brake as far in its turn as straight), sigma* at the kinematic slip, and
-configs/abs/bosch_paper.yaml calibrated for them."""
+profile"): the whole force-slip curve scaled with mu with the tyre file's relaxation lengths
+(``"curve_file_sigma"``), a mild turn (the paper's modified string and contact mass brake as far
+in its turn as straight), sigma* at the kinematic slip, and configs/abs/bosch_paper.yaml
+calibrated for them. The first paper profile (2026-12-12) used ``"curve"`` and
+configs/abs/bosch_paper_curve.yaml."""
 
 
 def _abs_params(abs_config):
@@ -225,10 +227,12 @@ def _abs_params(abs_config):
 
 def study_simulators(friction_scaling: str = "peak", ms_sigma_star: str = "explicit") -> dict:
     """``{(surface, model): Simulator}`` of the study with the default car, brakes and
-    transient parameters: the tyre scaled per surface with ``"curve"`` friction scaling
-    (:func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static wheel load) and the
-    modified string's ``sigma_star``; settings equal to the defaults share one Simulator."""
-    from abs_gym.params.transient import SIGMA_STAR_MODES, default_transient
+    transient parameters: the tyre scaled per surface with ``"curve"`` or ``"curve_file_sigma"``
+    friction scaling (:func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static
+    wheel load; with ``"curve_file_sigma"`` the transient parameters carry the file tyre's carcass
+    stiffness and damping explicitly) and the modified string's ``sigma_star``; settings equal to
+    the defaults share one Simulator."""
+    from abs_gym.params.transient import SIGMA_STAR_MODES
 
     if friction_scaling not in FRICTION_SCALINGS:
         raise ConfigError(
@@ -240,15 +244,21 @@ def study_simulators(friction_scaling: str = "peak", ms_sigma_star: str = "expli
             f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, got {ms_sigma_star!r}"
         )
     sim = Simulator()
-    ms_tr = dataclasses.replace(default_transient(), sigma_star=ms_sigma_star)
+    base_tr = sim.transient
+    if friction_scaling == "curve_file_sigma":
+        # the contact mass keeps the file's carcass (the scaled tyre's C_F/sigma is mu times it)
+        kx, ky, cx, cy = base_tr.carcass(sim.tyre)
+        base_tr = dataclasses.replace(base_tr, k_cx=kx, k_cy=ky, c_cx=cx, c_cy=cy)
+    ms_tr = dataclasses.replace(base_tr, sigma_star=ms_sigma_star)
     sims = {}
     for su in SURFACES:
         tyre = sim.tyre
-        if friction_scaling == "curve":
+        if friction_scaling != "peak":
             fz = float(np.mean(sim.vehicle.static_wheel_loads))
-            tyre = curve_scaled_tyre(sim.tyre, load_surface(su), fz)
+            relax = "file" if friction_scaling == "curve_file_sigma" else "scaled"
+            tyre = curve_scaled_tyre(sim.tyre, load_surface(su), fz, relaxation=relax)
         for mo in MODELS:
-            tr = ms_tr if mo == "modified_string" else sim.transient
+            tr = ms_tr if mo == "modified_string" else base_tr
             if tyre is sim.tyre and tr == sim.transient:
                 sims[su, mo] = sim
             else:
@@ -272,9 +282,10 @@ def run_study(
 
     ``profile``: ``"default"`` or ``"paper"`` (:data:`PROFILES`); the other arguments, when
     given, override the profile's value:
-    ``friction_scaling``: ``"peak"`` (LMUX/LMUY only) or ``"curve"`` (the whole force-slip curve
+    ``friction_scaling``: ``"peak"`` (LMUX/LMUY only), ``"curve"`` (the whole force-slip curve
     scales with mu, :func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static
-    wheel load); see :mod:`abs_gym.params.surface`.
+    wheel load) or ``"curve_file_sigma"`` (as ``"curve"`` with the file's relaxation lengths);
+    see :mod:`abs_gym.params.surface`.
     ``turn_hand_wheel_deg``: hand-wheel angle of the turn (counter-clockwise; the paper's 90 deg
     puts our car at 0.75 g, a milder angle approaches the paper's turn).
     ``ms_sigma_star``: ``TransientParams.sigma_star`` of the modified string.
@@ -809,7 +820,7 @@ def main(argv=None) -> int:
         "--profile",
         choices=tuple(PROFILES),
         default="default",
-        help="'default' (package defaults) or 'paper' (curve friction, 20 deg turn, "
+        help="'default' (package defaults) or 'paper' (curve_file_sigma friction, 20 deg turn, "
         "kinematic sigma*, configs/abs/bosch_paper.yaml; docs/paper.md); the options below "
         "override single settings of the profile",
     )
@@ -817,8 +828,9 @@ def main(argv=None) -> int:
         "--friction-scaling",
         choices=FRICTION_SCALINGS,
         default=None,
-        help="how a surface scales the tyre: 'peak' (LMUX/LMUY: the peak slip falls with mu) "
-        "or 'curve' (the whole force-slip curve scales with mu)",
+        help="how a surface scales the tyre: 'peak' (LMUX/LMUY: the peak slip falls with mu), "
+        "'curve' (the whole force-slip curve scales with mu, relaxation lengths with it) or "
+        "'curve_file_sigma' (as 'curve', with the tyre file's relaxation lengths)",
     )
     ap.add_argument(
         "--turn-hand-wheel",

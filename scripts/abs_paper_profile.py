@@ -1,15 +1,18 @@
 """Random search for a Bosch ABS parameter set under the "paper profile" (docs/paper.md).
 
-python scripts/abs_paper_profile.py OUT.jsonl N_SAMPLES SEED [--hw DEG] [--around JSON] [--w-find W]
+python scripts/abs_paper_profile.py OUT.jsonl N_SAMPLES SEED [--hw DEG] [--around JSON|YAML ...]
+    [--around-spread 0.2] [--robust K] [--w-find W] [--friction curve_file_sigma] [--ms kinematic]
 python scripts/abs_paper_profile.py OUT.jsonl N_SAMPLES SEED --ensemble YAML [--spread 0.05]
 
-Profile: the whole force-slip curve scaled with mu (``curve_scaled_tyre``), the modified
+Profile: friction scaling ``--friction`` (default ``curve_file_sigma``: the force-slip curve
+scaled with mu, the file's relaxation lengths; ``curve`` was the first profile's), the modified
 string's sigma* at the kinematic slip (``sigma_star="kinematic"``), the turn at ``--hw`` deg
 (default 20). One ABS parameter set for every tyre model and surface, as in the paper. Each line
 of OUT: the overrides, the 18 braking distances (Tables 2, 4), and the objective: mean |relative
 difference| to the paper plus penalties for cells outside +-10 % and for the study's findings
 (stretched string >= 8 % longer than the others in the turn, modified string and contact mass
-within 2 % in the turn, straight-line spread < 5 %).
+within 2 % in the turn, straight-line spread < 5 %). ``--robust K`` scores each sampled set by the
+mean objective of K copies with each value jittered by +-5 % (the line keeps the copies).
 
 ``--ensemble YAML``: instead of searching, evaluate N_SAMPLES sets whose nine calibrated values
 are those of the YAML file (e.g. configs/abs/bosch_paper.yaml) each multiplied by a uniform
@@ -45,7 +48,7 @@ SPACE = {  # uniform ranges
 }
 
 
-def profile_sims(hw: float, ms_sigma_star: str = "kinematic", friction: str = "curve"):
+def profile_sims(hw: float, ms_sigma_star: str = "kinematic", friction: str = "curve_file_sigma"):
     sims = study_simulators(friction, ms_sigma_star)
     sims = {(mo, su): sim for (su, mo), sim in sims.items()}
     turn = get_scenario("turn", hand_wheel=-math.radians(hw))
@@ -82,34 +85,59 @@ def evaluate(over: dict, sims, scens, w_find: float = 2.0) -> dict:
             "findings": find, "obj": obj}  # fmt: skip
 
 
+def _centre(spec: str) -> dict:
+    """Overrides from a JSON string or a BoschAbsParams YAML file."""
+    from pathlib import Path
+
+    from abs_gym.params.abs import BoschAbsParams
+
+    if spec.lstrip().startswith("{"):
+        return json.loads(spec)
+    base = BoschAbsParams.from_yaml(Path(spec))
+    return {k: getattr(base, k) for k in SPACE}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("out")
     ap.add_argument("n", type=int)
     ap.add_argument("seed", type=int)
     ap.add_argument("--hw", type=float, default=20.0)
-    ap.add_argument("--around", default=None, help="JSON overrides to sample around (+-20 %)")
+    ap.add_argument("--around", default=None, action="append",
+                    help="JSON overrides or ABS YAML to sample around (repeatable: in turn)")  # fmt: skip
+    ap.add_argument("--around-spread", type=float, default=0.2, help="relative spread of --around")
+    ap.add_argument("--robust", type=int, default=0, metavar="K",
+                    help="score each set by the mean objective of K copies jittered by +-5 %%")  # fmt: skip
     ap.add_argument("--w-find", type=float, default=2.0, help="weight of the findings penalty")
     ap.add_argument("--ensemble", default=None, metavar="YAML", help="neighbourhood of a config")
     ap.add_argument("--spread", type=float, default=0.05, help="relative spread of --ensemble")
     ap.add_argument("--ms", default="kinematic", help="sigma_star of the modified string")
+    ap.add_argument("--friction", default="curve_file_sigma", help="friction scaling of the tyre")
     a = ap.parse_args()
     if a.ensemble:
         return ensemble(a)
     rng = np.random.default_rng(a.seed)
-    sims, scens = profile_sims(a.hw, a.ms)
-    centre = json.loads(a.around) if a.around else None
+    sims, scens = profile_sims(a.hw, a.ms, a.friction)
+    centres = [_centre(c) for c in a.around] if a.around else None
     with open(a.out, "a") as fh:
-        for _ in range(a.n):
-            if centre is None:
+        for i in range(a.n):
+            if centres is None:
                 over = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in SPACE.items()}
             else:
-                over = {}
+                centre, over = centres[i % len(centres)], {}
                 for k, (lo, hi) in SPACE.items():
                     v = centre.get(k, getattr(default_bosch_abs(), k))
-                    over[k] = float(np.clip(v * rng.uniform(0.8, 1.2), lo, hi))
+                    f = rng.uniform(1 - a.around_spread, 1 + a.around_spread)
+                    over[k] = float(np.clip(v * f, lo, hi))
             try:
-                res = evaluate(over, sims, scens, a.w_find)
+                if a.robust:
+                    copies = [evaluate({k: v * float(rng.uniform(0.95, 1.05)) for k, v in
+                                        over.items()}, sims, scens, a.w_find)
+                              for _ in range(a.robust)]  # fmt: skip
+                    res = {"over": over, "obj": float(np.mean([c["obj"] for c in copies])),
+                           "copies": copies}  # fmt: skip
+                else:
+                    res = evaluate(over, sims, scens, a.w_find)
             except Exception as e:  # a parameter set the config rejects
                 res = {"over": over, "error": str(e), "obj": 1e9}
             fh.write(json.dumps(res) + "\n")
@@ -122,7 +150,7 @@ def ensemble(a) -> None:
 
     base = BoschAbsParams.from_yaml(a.ensemble)
     rng = np.random.default_rng(a.seed)
-    sims, scens = profile_sims(a.hw, a.ms)
+    sims, scens = profile_sims(a.hw, a.ms, a.friction)
     rows = []
     with open(a.out, "w") as fh:
         for _ in range(a.n):

@@ -309,11 +309,14 @@ def test_cli_friction_scaling_and_hand_wheel(tmp_path):
 
 
 # ---- the paper profile (docs/paper.md, "The paper profile") ------------------------------------
-# Quick-mode values of `python -m abs_gym.paper --quick --profile paper` (2026-12-12). The closed
+# Quick-mode values of `python -m abs_gym.paper --quick --profile paper` (2026-12-14). The closed
 # loop is not a smooth function of the ABS values, so these pin the shipped set; the finding is
 # stated over a neighbourhood of it in docs/paper.md (scripts/abs_paper_profile.py --ensemble).
-PROFILE_T2_DRY = {"stretched_string": 27.62, "modified_string": 26.27, "contact_mass": 26.10}
-PROFILE_T4_DRY = {"stretched_string": 32.16, "modified_string": 27.35, "contact_mass": 28.35}
+PROFILE_T2_DRY = {"stretched_string": 26.32, "modified_string": 25.84, "contact_mass": 26.09}
+PROFILE_T4_DRY = {"stretched_string": 31.80, "modified_string": 27.31, "contact_mass": 27.45}
+# the first paper profile (2026-12-12): "curve" friction, configs/abs/bosch_paper_curve.yaml
+CURVE_PROFILE_T2_DRY = {"stretched_string": 27.62, "modified_string": 26.27, "contact_mass": 26.10}
+CURVE_PROFILE_T4_DRY = {"stretched_string": 32.16, "modified_string": 27.35, "contact_mass": 28.35}
 
 
 @pytest.fixture(scope="module")
@@ -322,25 +325,45 @@ def quick_profile():
     return study, paper.tables(study)
 
 
+def _dry(t):
+    return ({r["model"]: r["dry_m"] for r in t["table2"]},
+            {r["model"]: r["dry_m"] for r in t["table4"]})  # fmt: skip
+
+
 def test_paper_profile_quick_regression_and_dry_finding(quick_profile):
     study, t = quick_profile
     assert study["settings"] == {
-        "friction_scaling": "curve",
+        "friction_scaling": "curve_file_sigma",
         "turn_hand_wheel_deg": 20.0,
         "ms_sigma_star": "kinematic",
         "abs_config": "bosch_paper.yaml",
         "profile": "paper",
     }
-    d2 = {r["model"]: r["dry_m"] for r in t["table2"]}
-    d4 = {r["model"]: r["dry_m"] for r in t["table4"]}
+    d2, d4 = _dry(t)
     for mo in paper.MODELS:
         assert d2[mo] == pytest.approx(PROFILE_T2_DRY[mo], rel=TOL_D)
         assert d4[mo] == pytest.approx(PROFILE_T4_DRY[mo], rel=TOL_D)
         for d, tab in ((d2, paper.PAPER_TABLE2), (d4, paper.PAPER_TABLE4)):
-            # within +-10 % except the contact mass in the turn (+10.9 % with this set)
-            assert abs(d[mo] / tab[mo][0] - 1.0) < 0.11
-    # the study's finding on dry: the stretched string brakes longest in the turn, clearly
-    assert d4["stretched_string"] > 1.08 * max(d4["modified_string"], d4["contact_mass"])
+            assert abs(d[mo] / tab[mo][0] - 1.0) < 0.10
+    # the study's findings on dry: the stretched string brakes longest in the turn, clearly;
+    # the modified string and the contact mass agree within 2 %; straight-line spread < 5 %
+    assert d4["stretched_string"] > 1.10 * max(d4["modified_string"], d4["contact_mass"])
+    assert abs(d4["modified_string"] / d4["contact_mass"] - 1.0) < 0.02
+    assert max(d2.values()) / min(d2.values()) - 1.0 < 0.05
+    # step test: contact mass settles fastest, then the modified string, then the stretched string
+    ts = {r["model"]: r["settling_time_s"] for r in t["step_test"]}
+    assert ts["contact_mass"] < ts["modified_string"] < ts["stretched_string"]
+
+
+def test_first_paper_profile_is_reproducible():
+    """`--profile paper --friction-scaling curve --abs-config bosch_paper_curve.yaml` gives the
+    first profile's quick-mode distances (docs/paper/profile_curve)."""
+    study = paper.run_study(quick=True, progress=False, profile="paper",
+                            friction_scaling="curve", abs_config="bosch_paper_curve.yaml")  # fmt: skip
+    d2, d4 = _dry(paper.tables(study))
+    for mo in paper.MODELS:
+        assert d2[mo] == pytest.approx(CURVE_PROFILE_T2_DRY[mo], rel=TOL_D)
+        assert d4[mo] == pytest.approx(CURVE_PROFILE_T4_DRY[mo], rel=TOL_D)
 
 
 def test_profile_and_overrides_are_validated():

@@ -149,8 +149,55 @@ def test_curve_scaling_scales_the_whole_curve(name):
     np.testing.assert_allclose(tr.carcass(tc), tr.carcass(tp), rtol=1e-12)
 
 
+@pytest.mark.parametrize("name", sorted(TABLE_1))
+def test_curve_scaling_with_the_files_relaxation_lengths(name):
+    """relaxation="file": the same force-slip curve as "curve" (NumPy reference), the file's
+    relaxation lengths (eqs 9-10 have no friction scaling), and so C_F/sigma scaled by mu."""
+    from abs_gym.params.transient import default_transient
+
+    tp = default_tyre()
+    s = load_surface(name)
+    fz = 3500.0
+    tc = curve_scaled_tyre(tp, s, fz)
+    tf = curve_scaled_tyre(tp, s, fz, relaxation="file")
+    mx, my = friction_scale(tp, s, fz)
+    kappa = np.linspace(-1.0, 0.5, 301)
+    for alpha in (0.0, 0.05, -0.12):
+        fc = np.array(ref.forces(tc, fz, kappa, alpha, 0.0, mx, my)[:2])
+        ff = np.array(ref.forces(tf, fz, kappa, alpha, 0.0, mx, my)[:2])
+        np.testing.assert_array_equal(ff, fc)
+    sk, sa = ref.relaxation_lengths(tp, fz)
+    skf, saf = ref.relaxation_lengths(tf, fz)
+    assert skf == pytest.approx(sk, rel=1e-12) and saf == pytest.approx(sa, rel=1e-12)
+    tr = default_transient()
+    kx, ky, _, _ = tr.carcass(tp)
+    kxf, kyf, _, _ = tr.carcass(tf)
+    assert kxf == pytest.approx(mx * kx, rel=1e-9) and kyf == pytest.approx(my * ky, rel=1e-9)
+    with pytest.raises(ConfigError, match=r"relaxation must be one of scaled, file, got 'road'"):
+        curve_scaled_tyre(tp, s, fz, relaxation="road")
+
+
+def test_study_simulators_curve_file_sigma():
+    """The study's "curve_file_sigma" simulators: the contact mass gets the file tyre's carcass
+    (the same contact-mass tyre as "curve"), the string models the file's relaxation lengths."""
+    from abs_gym.paper import study_simulators
+
+    sf = study_simulators("curve_file_sigma", "kinematic")
+    sc = study_simulators("curve", "kinematic")
+    for su in TABLE_1:
+        a, b = sf[su, "contact_mass"], sc[su, "contact_mass"]
+        np.testing.assert_allclose(a.transient.carcass(a.tyre), b.transient.carcass(b.tyre),
+                                   rtol=1e-12)  # fmt: skip
+        m = sf[su, "modified_string"]
+        assert m.transient.sigma_star == "kinematic"
+        assert m.tyre.coefficients["LSGKP"] == default_tyre().coefficients["LSGKP"]
+        assert sf[su, "stretched_string"].transient.sigma_star == "explicit"
+
+
 def test_curve_scaling_option_is_validated():
     from abs_gym.paper import run_study
 
-    with pytest.raises(ConfigError, match=r"friction_scaling must be one of peak, curve.*'shape'"):
+    with pytest.raises(
+        ConfigError, match=r"friction_scaling must be one of peak, curve, curve_file_sigma.*'shape'"
+    ):
         run_study(quick=True, progress=False, friction_scaling="shape")

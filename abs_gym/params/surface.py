@@ -9,7 +9,7 @@ this for a given tyre and static load; the kernels take them as ``mu_x``, ``mu_y
 The friction coefficient does not vary with speed in this model; ``v_ref`` records the speed the
 value refers to (Table 1).
 
-Two readings of "the peak factor D is modified" (``FRICTION_SCALINGS``):
+Three readings of "the peak factor D is modified" (``FRICTION_SCALINGS``):
 
 * ``"peak"`` (the default everywhere): only LMUX/LMUY change. The slip stiffness Kxk, Kya of
   PAC2002 does not contain LMUX, so B = K/(C D) grows as D shrinks and the slip of the force peak
@@ -21,6 +21,15 @@ Two readings of "the peak factor D is modified" (``FRICTION_SCALINGS``):
   tyre, not of the road -- stays that of the file. The peak slip is then the same on every
   surface. Measured mu-slip curves lie between the two: Burckhardt's (``../shared/refdata/abs``)
   peak slips are 0.17 dry asphalt, 0.13 wet asphalt, 0.06 snow (mu 1.17/0.80/0.19).
+* ``"curve_file_sigma"`` (:func:`curve_scaled_tyre` with ``relaxation="file"``): the force-slip
+  curve scales as in ``"curve"``, but the relaxation lengths are those of the file on every
+  surface: PAC2002's sigma_kappa, sigma_alpha (PTX1-3, PTY1-2, the paper's eqs 9-10) contain no
+  friction scaling, and the paper reads its stretched string's relaxation length as a tyre
+  constant that stays "unrealistically high" on snow (section 5.1). The contact mass keeps the
+  file's carcass stiffness and damping (they are given to it explicitly, see
+  ``abs_gym.paper.study_simulators``); the string models' implied carcass stiffness C_F/sigma
+  then falls with mu. The three readings differ only on the string models' sigma0 and on the
+  slip stiffness: ``"curve"`` and ``"curve_file_sigma"`` give the contact mass the same tyre.
 """
 
 from __future__ import annotations
@@ -38,7 +47,7 @@ from abs_gym.physics.magic_formula import mf_peak_friction
 MU_MAX = 1.5
 """Largest friction coefficient accepted for a surface."""
 
-FRICTION_SCALINGS = ("peak", "curve")
+FRICTION_SCALINGS = ("peak", "curve", "curve_file_sigma")
 """How a surface scales the Magic Formula: see the module docstring."""
 
 
@@ -135,8 +144,15 @@ def friction_scale(
     return m[0], m[1]
 
 
+RELAXATION_SCALINGS = ("scaled", "file")
+"""``relaxation`` of :func:`curve_scaled_tyre`."""
+
+
 def curve_scaled_tyre(
-    params: TyreParams, surface: Surface, fz_static: float | None = None
+    params: TyreParams,
+    surface: Surface,
+    fz_static: float | None = None,
+    relaxation: str = "scaled",
 ) -> TyreParams:
     """``params`` with the force-slip curve scaled as a whole for ``surface`` (``"curve"``).
 
@@ -146,9 +162,17 @@ def curve_scaled_tyre(
     tolerance of the peak search), so that F(kappa, alpha) = mu/mu_file * F_file(kappa, alpha):
     B, C, E and the slip of the peak are those of the file, the slip stiffnesses and relaxation
     lengths scale with mu, and the carcass stiffness C_F/sigma (eqs 15, 18) is unchanged.
+
+    ``relaxation="file"`` (``"curve_file_sigma"``) leaves LSGKP, LSGAL as they are: the relaxation
+    lengths are the file's, and C_F/sigma of the returned tyre is mu_x (mu_y) times the file's.
     """
+    if relaxation not in RELAXATION_SCALINGS:
+        raise ConfigError(
+            f"relaxation must be one of {', '.join(RELAXATION_SCALINGS)}, got {relaxation!r}"
+        )
     mx, my = friction_scale(params, surface, fz_static)
     c = params.coefficients
-    return params.with_overrides(
-        LKX=c["LKX"] * mx, LSGKP=c["LSGKP"] * mx, LKY=c["LKY"] * my, LSGAL=c["LSGAL"] * my
-    )
+    over = {"LKX": c["LKX"] * mx, "LKY": c["LKY"] * my}
+    if relaxation == "scaled":
+        over.update(LSGKP=c["LSGKP"] * mx, LSGAL=c["LSGAL"] * my)
+    return params.with_overrides(**over)
