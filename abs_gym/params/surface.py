@@ -28,8 +28,8 @@ Three readings of "the peak factor D is modified" (``FRICTION_SCALINGS``):
   constant that stays "unrealistically high" on snow (section 5.1). The contact mass keeps the
   file's carcass stiffness and damping (they are given to it explicitly, see
   ``abs_gym.paper.study_simulators``); the string models' implied carcass stiffness C_F/sigma
-  then falls with mu. The three readings differ only on the string models' sigma0 and on the
-  slip stiffness: ``"curve"`` and ``"curve_file_sigma"`` give the contact mass the same tyre.
+  then falls with mu. ``"curve"`` and ``"curve_file_sigma"`` differ only in the string models'
+  relaxation lengths (and so their implied carcass); the contact mass gets the same tyre.
 """
 
 from __future__ import annotations
