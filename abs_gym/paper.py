@@ -5,6 +5,7 @@ Command line::
     python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|paper]
                             [--friction-scaling peak|curve|curve_file_sigma] [--turn-hand-wheel DEG]
                             [--ms-sigma-star explicit|implicit|kinematic] [--abs-config YAML]
+                            [--dt SECONDS]
 
 For each tyre model (stretched string, modified string, contact mass) x surface (dry, wet,
 snow) it runs, with the default car, tyre, brakes and the Bosch ABS of
@@ -67,7 +68,7 @@ from abs_gym.errors import ConfigError
 from abs_gym.params.surface import FRICTION_SCALINGS, curve_scaled_tyre, load_surface
 from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.scenarios import get_scenario, step_pressure
-from abs_gym.sim.simulator import Simulator
+from abs_gym.sim.simulator import DEFAULT_DT, Simulator, check_ecu_period
 
 MODELS = ("stretched_string", "modified_string", "contact_mass")
 MODEL_LABEL = {
@@ -195,12 +196,14 @@ PROFILES = {
         "turn_hand_wheel_deg": 90.0,
         "ms_sigma_star": "explicit",
         "abs_config": "bosch.yaml",
+        "dt": DEFAULT_DT,
     },
     "paper": {
         "friction_scaling": "curve_file_sigma",
         "turn_hand_wheel_deg": 20.0,
         "ms_sigma_star": "kinematic",
         "abs_config": "bosch_paper.yaml",
+        "dt": DEFAULT_DT,
     },
 }
 """Settings of the reproduction. ``default``: the package defaults (the literal readings: LMUX
@@ -225,13 +228,15 @@ def _abs_params(abs_config):
     return BoschAbsParams.from_yaml(p)
 
 
-def study_simulators(friction_scaling: str = "peak", ms_sigma_star: str = "explicit") -> dict:
+def study_simulators(
+    friction_scaling: str = "peak", ms_sigma_star: str = "explicit", dt: float = DEFAULT_DT
+) -> dict:
     """``{(surface, model): Simulator}`` of the study with the default car, brakes and
     transient parameters: the tyre scaled per surface with ``"curve"`` or ``"curve_file_sigma"``
     friction scaling (:func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static
     wheel load; with ``"curve_file_sigma"`` the transient parameters carry the file tyre's carcass
-    stiffness and damping explicitly) and the modified string's ``sigma_star``; settings equal to
-    the defaults share one Simulator."""
+    stiffness and damping explicitly), the modified string's ``sigma_star`` and the physics step
+    ``dt`` [s]; settings equal to the defaults share one Simulator."""
     from abs_gym.params.transient import SIGMA_STAR_MODES
 
     if friction_scaling not in FRICTION_SCALINGS:
@@ -243,7 +248,7 @@ def study_simulators(friction_scaling: str = "peak", ms_sigma_star: str = "expli
         raise ConfigError(
             f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, got {ms_sigma_star!r}"
         )
-    sim = Simulator()
+    sim = Simulator(dt=dt)
     base_tr = sim.transient
     if friction_scaling == "curve_file_sigma":
         # the contact mass keeps the file's carcass (the scaled tyre's C_F/sigma is mu times it)
@@ -263,7 +268,7 @@ def study_simulators(friction_scaling: str = "peak", ms_sigma_star: str = "expli
                 sims[su, mo] = sim
             else:
                 sims[su, mo] = Simulator(vehicle=sim.vehicle, tyre=tyre, transient=tr,
-                                         brakes=sim.brakes)  # fmt: skip
+                                         brakes=sim.brakes, dt=dt)  # fmt: skip
     return sims
 
 
@@ -276,6 +281,7 @@ def run_study(
     ms_sigma_star: str | None = None,
     abs_config=None,
     profile: str = "default",
+    dt: float | None = None,
 ) -> dict:
     """Run the study; returns ``{"runs": {(scenario, model, surface, abs): Result}, "step":
     {model: Result}, "step_setup": dict, "quick": bool, "settings": dict}``.
@@ -290,7 +296,9 @@ def run_study(
     puts our car at 0.75 g, a milder angle approaches the paper's turn).
     ``ms_sigma_star``: ``TransientParams.sigma_star`` of the modified string.
     ``abs_config``: the Bosch ABS parameters (a file name in ``configs/abs/``, a path or a
-    ``BoschAbsParams``)."""
+    ``BoschAbsParams``).
+    ``dt``: the physics step [s] (default :data:`abs_gym.sim.simulator.DEFAULT_DT`; the ABS ECU
+    period must be a whole multiple of it)."""
     from tqdm import tqdm
 
     if profile not in PROFILES:
@@ -298,15 +306,16 @@ def run_study(
     st = dict(PROFILES[profile])
     for k, v in (("friction_scaling", friction_scaling), ("turn_hand_wheel_deg",
                  turn_hand_wheel_deg), ("ms_sigma_star", ms_sigma_star),
-                 ("abs_config", abs_config)):  # fmt: skip
+                 ("abs_config", abs_config), ("dt", dt)):  # fmt: skip
         if v is not None:
             st[k] = v
-    sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"])
+    sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"], st["dt"])
     hw = st["turn_hand_wheel_deg"]
     if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
         raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
     turn = "turn" if hw == 90.0 else get_scenario("turn", hand_wheel=-math.radians(hw))
     ctrl = BoschAbs(_abs_params(st["abs_config"]))
+    check_ecu_period(np.asarray(ctrl.packed, dtype=np.float64), st["dt"])
     cases = _cases(quick)
     n_steps = 4 if quick else 12
     step_kw = dict(n_steps=n_steps, t_max=1.5 + 0.5 * n_steps + 0.2)
@@ -851,6 +860,13 @@ def main(argv=None) -> int:
         metavar="YAML",
         help="Bosch ABS parameters: a file in configs/abs/ or a path",
     )
+    ap.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="physics step (default 0.001; the 2 ms ECU period must be a whole multiple of it)",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     study = run_study(
@@ -861,6 +877,7 @@ def main(argv=None) -> int:
         ms_sigma_star=args.ms_sigma_star,
         abs_config=args.abs_config,
         profile=args.profile,
+        dt=args.dt,
     )
     tabs = tables(study)
     write_tables(tabs, out)
@@ -870,8 +887,8 @@ def main(argv=None) -> int:
         note = (
             f"Settings: profile '{st['profile']}': friction scaling '{st['friction_scaling']}', "
             f"turn hand-wheel {st['turn_hand_wheel_deg']:g} deg, modified string sigma* "
-            f"'{st['ms_sigma_star']}', ABS {st['abs_config']} (package defaults: 'peak', 90 deg, "
-            "'explicit', bosch.yaml).\n\n"
+            f"'{st['ms_sigma_star']}', ABS {st['abs_config']}, dt {st['dt'] * 1e3:g} ms (package "
+            "defaults: 'peak', 90 deg, 'explicit', bosch.yaml, 1 ms).\n\n"
         )
         tm.write_text(note + tm.read_text())
     figs = []

@@ -337,6 +337,7 @@ def test_paper_profile_quick_regression_and_dry_finding(quick_profile):
         "turn_hand_wheel_deg": 20.0,
         "ms_sigma_star": "kinematic",
         "abs_config": "bosch_paper.yaml",
+        "dt": 0.001,
         "profile": "paper",
     }
     d2, d4 = _dry(t)
@@ -364,6 +365,27 @@ def test_first_paper_profile_is_reproducible():
     for mo in paper.MODELS:
         assert d2[mo] == pytest.approx(CURVE_PROFILE_T2_DRY[mo], rel=TOL_D)
         assert d4[mo] == pytest.approx(CURVE_PROFILE_T4_DRY[mo], rel=TOL_D)
+
+
+@pytest.mark.parametrize("dt", [3e-4, -1.0, 0.02, "1ms"])
+def test_study_step_size_is_validated(dt):
+    from abs_gym.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="dt"):
+        paper.run_study(quick=True, progress=False, dt=dt)
+
+
+def test_cli_step_size(tmp_path):
+    """--dt reaches every simulator of the study (dry straight, contact mass: 26.02 m at 1 ms,
+    26.10 m at 0.5 ms, docs/paper.md) and the settings line."""
+    import csv
+
+    argv = ["--quick", "--out", str(tmp_path), "--no-progress", "--dt", "0.0005"]
+    assert paper.main(argv) == 0
+    assert "dt 0.5 ms" in (tmp_path / "tables.md").read_text().splitlines()[0]
+    with open(tmp_path / "table2.csv") as fh:
+        row = next(r for r in csv.DictReader(fh) if r["model"] == "contact_mass")
+    assert float(row["dry_m"]) == pytest.approx(26.10, abs=0.005)
 
 
 def test_profile_and_overrides_are_validated():
