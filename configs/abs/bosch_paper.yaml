@@ -16,8 +16,10 @@
 # 2 % in the turn, straight-line spread < 5 %). The robust winner's +-5 % neighbourhood (80 sets)
 # held members whose single run meets every finding; the set below is the best of them (objective
 # 0.052), rounded to 4 digits. The closed loop is not a smooth function of these values: 80 sets
-# within +-5 % of them are summarised in docs/paper.md. Against bosch.yaml the set reacts more to the wheel: lower -a, +a and +A, a
-# shorter apply delay, phase-6 hold, pulses and pauses, a smaller lambda_1, a looser slip guard.
+# within +-5 % of them are summarised in docs/paper.md. Against bosch.yaml the set reacts more to
+# the wheel: lower -a and +a (121 / 18 vs 150 / 40 rad/s^2), a higher +A (117 vs 100), a shorter
+# apply delay, phase-6 hold, pulses and pauses (27 / 15 / 3.1 / 22 vs 50 / 40 / 6 / 40 ms), a
+# larger lambda_1 (0.099 vs 0.08) and a looser slip guard (0.237 vs 0.2).
 decel_a: 121.3
 accel_a: 17.81
 accel_A: 116.6
