@@ -85,6 +85,11 @@ def evaluate(over: dict, sims, scens, w_find: float = 2.0) -> dict:
             "findings": find, "obj": obj}  # fmt: skip
 
 
+def _jitter(values: dict, rng, spread: float) -> dict:
+    """``values`` each multiplied by its own factor drawn from U(1 - spread, 1 + spread)."""
+    return {k: v * float(rng.uniform(1 - spread, 1 + spread)) for k, v in values.items()}
+
+
 def _centre(spec: str) -> dict:
     """Overrides from a JSON string or a BoschAbsParams YAML file."""
     from pathlib import Path
@@ -131,8 +136,7 @@ def main():
                     over[k] = float(np.clip(v * f, lo, hi))
             try:
                 if a.robust:
-                    copies = [evaluate({k: v * float(rng.uniform(0.95, 1.05)) for k, v in
-                                        over.items()}, sims, scens, a.w_find)
+                    copies = [evaluate(_jitter(over, rng, 0.05), sims, scens, a.w_find)
                               for _ in range(a.robust)]  # fmt: skip
                     res = {"over": over, "obj": float(np.mean([c["obj"] for c in copies])),
                            "copies": copies}  # fmt: skip
@@ -146,16 +150,13 @@ def main():
 
 
 def ensemble(a) -> None:
-    from abs_gym.params.abs import BoschAbsParams
-
-    base = BoschAbsParams.from_yaml(a.ensemble)
+    base = _centre(a.ensemble)
     rng = np.random.default_rng(a.seed)
     sims, scens = profile_sims(a.hw, a.ms, a.friction)
     rows = []
     with open(a.out, "w") as fh:
         for _ in range(a.n):
-            over = {k: getattr(base, k) * float(rng.uniform(1 - a.spread, 1 + a.spread))
-                    for k in SPACE}  # fmt: skip
+            over = _jitter(base, rng, a.spread)
             res = evaluate(over, sims, scens)
             rows.append(res)
             fh.write(json.dumps(res) + "\n")
