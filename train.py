@@ -7,8 +7,10 @@
 
 At the end the trained policy is evaluated against the Bosch baseline and the ideal-slip oracle
 on every tyre model x surface x manoeuvre, and the score table is printed. The default config
-first distils the privileged ideal-slip oracle into the policy (DAgger), then fine-tunes it with
-PPO; see agents/training.py and docs/results.md. Ctrl-C saves checkpoints/interrupted_<N>_steps/.
+trains PPO from scratch (no oracle, no demonstrations, ECU observation only) on the env's
+slip-target action; ``--pretrain oracle`` runs the older pipeline that first distils the
+privileged ideal-slip oracle into the policy (DAgger, configs/train/dagger.yaml). See
+agents/training.py and docs/results.md. Ctrl-C saves checkpoints/interrupted_<N>_steps/.
 """
 
 from __future__ import annotations
@@ -42,7 +44,17 @@ def parse(argv: list[str] | None = None):
     )
     ap.add_argument("--n-envs", type=int, default=None, help="number of batched envs")
     ap.add_argument("--seed", type=int, default=None)
-    ap.add_argument("--action-mode", choices=["continuous", "valve"], default=None)
+    from abs_gym.envs.core import ACTION_MODES
+
+    ap.add_argument("--action-mode", choices=list(ACTION_MODES), default=None)
+    ap.add_argument(
+        "--pretrain",
+        choices=["none", "oracle"],
+        default=None,
+        help="none: from scratch (the default config); oracle: DAgger distillation of the "
+        "privileged ideal-slip oracle before the RL algorithm (without --config: "
+        "configs/train/dagger.yaml)",
+    )
     ap.add_argument(
         "--tyre-model",
         default=None,
@@ -81,6 +93,8 @@ def parse(argv: list[str] | None = None):
     cfg_file = args.config
     if cfg_file is None and args.resume is not None and (args.out / "config.yaml").exists():
         cfg_file = args.out / "config.yaml"  # the run's own resolved configuration
+    if cfg_file is None and args.pretrain == "oracle":
+        cfg_file = config_path("train", "dagger.yaml")
     cfg_file = cfg_file or config_path("train", "default.yaml")
     cfg = load_train_config(
         cfg_file,
@@ -93,6 +107,7 @@ def parse(argv: list[str] | None = None):
             "env.tyre_model": args.tyre_model,
             "env.surface": args.surface,
             "env.manoeuvre": args.manoeuvre,
+            "pretrain.method": args.pretrain,
         },
     )
     run_dir = args.out or Path("runs") / f"{cfg.algo}_{time.strftime('%Y%m%d_%H%M%S')}"

@@ -65,7 +65,7 @@ class BoschAbsPolicy(_Policy):
         super().reset(env)
         self.abs.reset()
         if env is not None:
-            period = float(env.unwrapped.control_period)
+            period = float(getattr(env.unwrapped, "decision_period", env.unwrapped.control_period))
             if abs(period - self.abs.period) > 1e-12:
                 raise ValueError(
                     f"BoschAbsPolicy needs the env's control period ({period} s) to equal the "

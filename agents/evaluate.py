@@ -106,6 +106,9 @@ class SB3Policy:
         # identity I/O for models trained on the bare env
         self.io = io if io is not None else PolicyIO(slip_features=False, action="rate")
         self.action_mode = "continuous" if isinstance(model.action_space, spaces.Box) else "valve"
+        #: env kwargs the policy was trained with (action mode, decision period, ...)
+        self.env_kwargs = dict(self.io.env) or {"action_mode": self.action_mode}
+        self._box = isinstance(model.action_space, spaces.Box)
         self.vecnorm = None
         self._vhat = None
         if vec_normalize is not None:
@@ -129,7 +132,7 @@ class SB3Policy:
         if self.vecnorm is not None and self.vecnorm.norm_obs:
             o = self.vecnorm.normalize_obs(o)
         action, _ = self.model.predict(o, deterministic=deterministic)
-        if self.action_mode == "continuous":
+        if self._box:
             action = self.io.act(action, obs)
         return action, state
 
@@ -240,7 +243,9 @@ def evaluate_policy(
     import abs_gym  # noqa: F401  (registers the env ids)
 
     pol = resolve_policy(policy)
-    env = gym.make("abs_gym/AbsBraking-v0", **(env_kwargs or {}))
+    kw = dict(getattr(pol, "env_kwargs", None) or {})
+    kw.update(env_kwargs or {})
+    env = gym.make("abs_gym/AbsBraking-v0", **kw)
     rows = []
     cases = list(suite)
     it = cases
@@ -458,7 +463,8 @@ def record_episode(policy: Any, case: Case, env_kwargs: dict | None = None) -> d
     from abs_gym.physics import state as S
 
     pol = resolve_policy(policy)
-    kw = dict(env_kwargs or {})
+    kw = dict(getattr(pol, "env_kwargs", None) or {})
+    kw.update(env_kwargs or {})
     kw.setdefault("action_mode", getattr(pol, "action_mode", "continuous"))
     env = gym.make("abs_gym/AbsBraking-v0", **kw)
     core = env.unwrapped.core
@@ -582,7 +588,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.speed_kmh:
             sp = [float(v) / 3.6 for v in args.speed_kmh.split(",")]
             env_kwargs["speed"] = sp[0] if len(sp) == 1 else tuple(sp)
-        mode = args.action_mode or getattr(pol, "action_mode", None)
+        mode = args.action_mode or (
+            None if getattr(pol, "env_kwargs", None) else getattr(pol, "action_mode", None)
+        )
         if mode:
             env_kwargs["action_mode"] = mode
         rows += evaluate_policy(pol, suite, env_kwargs=env_kwargs, progress=True)

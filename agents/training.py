@@ -44,6 +44,21 @@ from abs_gym.errors import ConfigError
 from abs_gym.params.loading import from_mapping, read_yaml, unknown_key_message
 
 ALGOS = ("ppo", "sac", "td3")
+PRETRAIN_METHODS = ("none", "oracle")
+#: env kwargs that define what the policy's action and observation mean: saved with the model
+#: (policy_io.json "env") and used whenever it is evaluated
+POLICY_ENV_KEYS = (
+    "action_mode",
+    "channels",
+    "control_period",
+    "decision_period",
+    "slip_source",
+    "slip_target_max",
+    "slip_gain",
+    "slip_gain_speed",
+    "pressure_target_max_bar",
+    "residual_scale",
+)
 
 _ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
 
@@ -60,10 +75,10 @@ class EnvConfig:
     extra: Mapping = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
-        if self.action_mode not in ("continuous", "valve"):
-            raise ConfigError(
-                f"env.action_mode must be 'continuous' or 'valve', got {self.action_mode!r}"
-            )
+        from abs_gym.envs.core import ACTION_MODES
+
+        if self.action_mode not in ACTION_MODES:
+            raise ConfigError(unknown_key_message(self.action_mode, ACTION_MODES, "env.action_mode"))
         if (
             len(self.speed_range_kmh) != 2
             or not 0 < self.speed_range_kmh[0] <= self.speed_range_kmh[1]
@@ -82,6 +97,13 @@ class EnvConfig:
             speed=(lo / 3.6, hi / 3.6),
         )
         kw.update(dict(self.extra))
+        return kw
+
+    def policy_env_kwargs(self) -> dict[str, Any]:
+        """The env kwargs that fix the meaning of the policy's action and observation (not the
+        training distribution of tyres, surfaces, speeds, nor the reward)."""
+        kw = {"action_mode": self.action_mode}
+        kw.update({k: v for k, v in dict(self.extra).items() if k in POLICY_ENV_KEYS})
         return kw
 
 
@@ -145,6 +167,7 @@ class PretrainConfig:
     the RL algorithm's steps) and are reported separately.
     """
 
+    method: str = "none"  # "none": from scratch; "oracle": DAgger from the ideal-slip oracle
     steps: int = 0  # batched steps per round (x n_envs env steps)
     iterations: int = 4
     beta: float = 0.5
@@ -154,6 +177,8 @@ class PretrainConfig:
     log_std: float = -1.6  # exploration of the PPO phase that follows
 
     def __post_init__(self):
+        if self.method not in PRETRAIN_METHODS:
+            raise ConfigError(unknown_key_message(self.method, PRETRAIN_METHODS, "pretrain.method"))
         if self.steps < 0 or self.iterations < 1 or self.epochs < 1 or self.batch_size < 1:
             raise ConfigError("pretrain: steps >= 0, iterations, epochs, batch_size >= 1")
         if not 0.0 <= self.beta <= 1.0:
@@ -180,13 +205,30 @@ class TrainConfig:
     def __post_init__(self):
         if self.algo not in ALGOS:
             raise ConfigError(f"unknown algorithm {self.algo!r}; valid: {', '.join(ALGOS)}")
-        if self.algo in ("sac", "td3") and self.env.action_mode != "continuous":
+        if self.algo in ("sac", "td3") and self.env.action_mode == "valve":
             raise ConfigError(
-                f"{self.algo.upper()} needs env.action_mode='continuous' (Box actions)"
+                f"{self.algo.upper()} needs a continuous (Box) env.action_mode, not 'valve'"
             )
         for name in ("total_timesteps", "n_envs", "checkpoint_freq"):
             if int(getattr(self, name)) <= 0:
                 raise ConfigError(f"{name} must be a positive integer")
+
+    @property
+    def io(self) -> PolicyIO:
+        """The learner I/O, with the env kwargs that define the policy's spaces."""
+        return dataclasses.replace(self.learner.io, env=self.env.policy_env_kwargs())
+
+    @property
+    def gamma(self) -> float:
+        return float(self.hyperparams.get("gamma", 0.99))
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """Training env kwargs; the env's shaping discounts with the algorithm's gamma unless
+        ``env.extra.shaping_gamma`` is given (the invariance condition of the shaping)."""
+        kw = self.env.make_kwargs()
+        if kw.get("shaping", 0.0) and "shaping_gamma" not in kw:
+            kw["shaping_gamma"] = self.gamma
+        return kw
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -216,9 +258,16 @@ def load_train_config(path: str | Path, **overrides: Any) -> TrainConfig:
     data = read_yaml(path)
     hp_all = data.pop("hyperparams", {}) or {}
     env_over = {k: overrides.pop(k) for k in list(overrides) if k.startswith("env.")}
+    pre_over = {k: overrides.pop(k) for k in list(overrides) if k.startswith("pretrain.")}
     for k, v in overrides.items():
         if v is not None:
             data[k] = v
+    pre = dict(data.get("pretrain", {}) or {})
+    for k, v in pre_over.items():
+        if v is not None:
+            pre[k[9:]] = v
+    if pre:
+        data["pretrain"] = pre
     env = dict(data.get("env", {}) or {})
     for k, v in env_over.items():
         if v is not None:
@@ -341,6 +390,7 @@ class PolicyIO:
     p_mid: float = 12.0e5  # [Pa] "pressure": target of a = 0
     speed_observer: bool = False
     dt: float = 0.002  # [s] control period (observer step)
+    env: Mapping = dataclasses.field(default_factory=dict)  # POLICY_ENV_KEYS of the env
 
     def __post_init__(self):
         if not 0 < self.p_mid < P_REF:
@@ -432,7 +482,9 @@ class PolicyIO:
         return cmd[0] if one else cmd
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        d = dataclasses.asdict(self)
+        d["env"] = dict(self.env)
+        return d
 
 
 def _base_core(venv):
@@ -646,11 +698,11 @@ def make_train_env(
 
     from abs_gym.envs.sb3 import make_sb3_vec_env
 
-    venv = make_sb3_vec_env(cfg.n_envs, seed=cfg.seed, **cfg.env.make_kwargs())
+    venv = make_sb3_vec_env(cfg.n_envs, seed=cfg.seed, **cfg.env_kwargs())
     venv = VecMonitor(venv)  # episode statistics of the env's own reward
     lc = cfg.learner
     venv = make_learner_vec_env(
-        venv, lc.io, lc.reward_shaping, slip_tracking=lc.slip_tracking, slip_scale=lc.slip_scale
+        venv, cfg.io, lc.reward_shaping, slip_tracking=lc.slip_tracking, slip_scale=lc.slip_scale
     )
     if vecnormalize_path is not None:
         venv = VecNormalize.load(str(vecnormalize_path), venv)
@@ -718,10 +770,8 @@ def _callbacks(cfg: TrainConfig, run_dir: Path):
                 self.bosch = summarise(
                     evaluate_policy("bosch", self.suite, env_kwargs={"action_mode": "valve"})
                 )
-            pol = SB3Policy(self.model, self.model.get_env(), io=cfg.learner.io)
-            rows = summarise(
-                evaluate_policy(pol, self.suite, env_kwargs={"action_mode": cfg.env.action_mode})
-            )
+            pol = SB3Policy(self.model, self.model.get_env(), io=cfg.io)
+            rows = summarise(evaluate_policy(pol, self.suite))
             ratio = sum(r["braking_distance_m"] for r in rows) / sum(
                 r["braking_distance_m"] for r in self.bosch
             )
@@ -862,14 +912,20 @@ def train(
         )
         done = 0
         save_model(model, run_dir / "initial")
-        if cfg.pretrain.steps > 0 and cfg.env.action_mode != "continuous":
-            log("pretraining skipped: the DAgger teacher needs env.action_mode 'continuous'")
-        elif cfg.pretrain.steps > 0:
+        if cfg.pretrain.method == "oracle" and cfg.env.action_mode not in (
+            "continuous",
+            "pressure_rate",
+        ):
+            raise ConfigError(
+                "--pretrain oracle: the DAgger teacher needs env.action_mode 'pressure_rate' "
+                "(configs/train/dagger.yaml)"
+            )
+        if cfg.pretrain.method == "oracle" and cfg.pretrain.steps > 0:
             tp = time.perf_counter()
             pre_steps = pretrain_dagger(model, venv, cfg.pretrain, log=log)
             log(f"pretraining: {pre_steps} env steps in {time.perf_counter() - tp:.1f} s")
             save_model(model, run_dir / "pretrained")
-    io = cfg.learner.io
+    io = cfg.io
     (run_dir / "checkpoints").mkdir(exist_ok=True)
     (run_dir / "checkpoints" / "policy_io.json").write_text(json.dumps(io.to_dict()))
     remaining = int(cfg.total_timesteps) - done
@@ -913,7 +969,7 @@ def train(
         else:
             learned = SB3Policy(model, model.get_env(), name="learned", io=io)
             summary["evaluated_model"] = str(run_dir / "final")
-        rows += evaluate_policy(learned, suite, env_kwargs={"action_mode": cfg.env.action_mode})
+        rows += evaluate_policy(learned, suite)
         rows += evaluate_policy("bosch", suite, env_kwargs={"action_mode": "valve"})
         rows += evaluate_policy("ideal_slip", suite, env_kwargs={"action_mode": "continuous"})
         write_scores(rows, run_dir / "scores")

@@ -138,6 +138,10 @@ class AbsBrakingEnv(gym.Env):
         return self.core.control_period
 
     @property
+    def decision_period(self) -> float:
+        return self.core.decision_period
+
+    @property
     def action_mode(self) -> str:
         return self.core.action_mode
 

@@ -27,11 +27,37 @@ from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.simulator import health_error
 
 G = 9.81
+P_BAND = 4.0e5  # [Pa] "pressure_target": pressure error of a full-rate command
+V_LOW = 7.0 / 3.6  # [m/s] inner loops apply fully below this estimated speed (Bosch: 7 km/h)
+OBS_GAIN = 20.0  # [1/s] speed estimate's pull towards the fastest wheel
+OBS_AMAX = 0.2  # [m/s^2] ... at most this fast (0.02 g)
+OBS_PFREE = 6.0e5  # [Pa] a wheel braked below 6 bar rolls free: a two-sided speed reference
 # Below this many rows the serial kernel is used: a prange launch costs ~5 us on an idle
 # machine but ~200 us when another process (e.g. the learner's torch threads) holds a core.
 PARALLEL_MIN_ROWS = 64
 
-ACTION_MODES = ("continuous", "valve")
+#: action modes (``AbsBrakingEnv`` "Action Space"); "continuous" is the old name of
+#: "pressure_rate" (kept as an alias)
+ACTION_MODES = ("valve", "pressure_rate", "pressure_target", "slip_target", "residual", "continuous")
+MODE_CODE = {
+    "valve": K.M_VALVE,
+    "pressure_rate": K.M_RATE,
+    "continuous": K.M_RATE,
+    "pressure_target": K.M_PTARGET,
+    "slip_target": K.M_SLIP,
+    "residual": K.M_RESIDUAL,
+}
+SLIP_SOURCES = ("estimate", "true")
+#: default decision period per mode [s]; None = the control (ECU) period. The target modes
+#: hold their action for 10 ms (five ECU periods; docs/results.md, "Action modes")
+DEFAULT_DECISION_PERIOD = {
+    "valve": None,
+    "pressure_rate": None,
+    "continuous": None,
+    "pressure_target": 0.01,
+    "slip_target": 0.01,
+    "residual": 0.01,
+}
 
 #: the episode's score, added to ``info`` at its end (see AbsBrakingEnv "Episode End")
 SCORE_METRICS = (
@@ -101,6 +127,15 @@ class BrakingCore:
         manoeuvre: Any = "straight",
         speed: Any = None,
         control_period: float | None = None,
+        decision_period: float | None = None,
+        slip_source: str = "estimate",
+        slip_target_max: float = 0.25,
+        slip_gain: float = 10.0,
+        slip_gain_speed: float = 20.0,
+        pressure_target_max_bar: float = 160.0,
+        residual_scale: float = 1.0,
+        shaping: float = 0.0,
+        shaping_gamma: float = 0.99,
         privileged: bool = False,
         max_episode_time: float = 20.0,
         v_stop: float = 0.1,
@@ -119,6 +154,23 @@ class BrakingCore:
             raise ConfigError(
                 f"unknown action_mode {action_mode!r}; valid: {', '.join(ACTION_MODES)}"
             )
+        if slip_source not in SLIP_SOURCES:
+            raise ConfigError(
+                f"unknown slip_source {slip_source!r}; valid: {', '.join(SLIP_SOURCES)}"
+            )
+        for name, v, lo, hi in (
+            ("slip_target_max", slip_target_max, 0.0, 1.0),
+            ("slip_gain", slip_gain, 0.0, 1000.0),
+            ("slip_gain_speed", slip_gain_speed, 0.0, 100.0),
+            ("pressure_target_max_bar", pressure_target_max_bar, 0.0, 400.0),
+            ("residual_scale", residual_scale, 0.0, 2.0),
+        ):
+            if not (isinstance(v, (int, float)) and lo < v <= hi):
+                raise ConfigError(f"{name} must be a number in ({lo}, {hi}], got {v!r}")
+        if not (isinstance(shaping, (int, float)) and math.isfinite(shaping) and shaping >= 0):
+            raise ConfigError(f"shaping must be a finite weight >= 0, got {shaping!r}")
+        if not (isinstance(shaping_gamma, (int, float)) and 0.0 < shaping_gamma <= 1.0):
+            raise ConfigError(f"shaping_gamma must be in (0, 1], got {shaping_gamma!r}")
         if channels not in (3, 4) or isinstance(channels, bool):
             raise ConfigError(
                 f"channels must be 4 (one per wheel) or 3 (rear select-low), got {channels!r}"
@@ -160,7 +212,27 @@ class BrakingCore:
             )
         self.control_period = period
         self.n_sub = n_sub
-        self.cmd_mode = 1 if action_mode == "continuous" else 0
+        if action_mode == "residual" and abs(period - bosch.period) > 1e-12:
+            raise ConfigError(
+                f"action_mode 'residual' needs control_period equal to the Bosch ECU period "
+                f"({bosch.period} s), got {period} s"
+            )
+        dp = DEFAULT_DECISION_PERIOD[action_mode] if decision_period is None else decision_period
+        dp = period if dp is None else float(dp)
+        n_ecu = int(round(dp / period))
+        if not (
+            math.isfinite(dp) and n_ecu >= 1 and abs(n_ecu * period - dp) < 1e-9 * max(1.0, dp)
+        ):
+            raise ConfigError(
+                f"decision_period ({decision_period} s) must be a whole multiple of the control "
+                f"(ECU) period ({period} s)"
+            )
+        self.decision_period = n_ecu * period
+        self.n_ecu = n_ecu
+        self.slip_source = slip_source
+        self.shaping = float(shaping)
+        self.shaping_gamma = float(shaping_gamma)
+        self.cmd_mode = 0 if action_mode == "valve" else 1
         w = self.weights
         cst = np.zeros(K.C_N)
         cst[K.C_DT] = period
@@ -181,12 +253,28 @@ class BrakingCore:
         cst[K.C_YAW_SCALE] = w.yaw_scale
         cst[K.C_N_CH] = self.channels
         cst[K.C_PRIV] = 1.0 if self.privileged else 0.0
+        cst[K.C_MODE] = MODE_CODE[action_mode]
+        cst[K.C_N_ECU] = n_ecu
+        cst[K.C_SLIP_MAX] = slip_target_max
+        cst[K.C_SLIP_GAIN] = slip_gain
+        cst[K.C_SLIP_TRUE] = 1.0 if slip_source == "true" else 0.0
+        cst[K.C_P_MAX] = pressure_target_max_bar * 1.0e5
+        cst[K.C_P_BAND] = P_BAND
+        cst[K.C_RES_SCALE] = residual_scale
+        cst[K.C_V_LOW] = V_LOW
+        cst[K.C_OBS_GAIN] = OBS_GAIN
+        cst[K.C_OBS_AMAX] = OBS_AMAX
+        cst[K.C_OBS_PFREE] = OBS_PFREE
+        cst[K.C_W_SHAPE] = shaping
+        cst[K.C_GAMMA] = shaping_gamma
+        cst[K.C_SLIP_VREF] = slip_gain_speed
         self.cst = cst
         self.n_obs = ob.obs_size(self.privileged)
         self.E = np.zeros((self.n, K.E_N))
         self.OBS = np.zeros((self.n, self.n_obs))
         self.TERMS = np.zeros((self.n, K.N_TERMS))
         self.FLAGS = np.zeros((self.n, 2), dtype=np.bool_)
+        self.ACT = np.ones((self.n, 4))
         self.CMD = np.ones((self.n, 4))
         self.failed = np.zeros(self.n, dtype=bool)
         self.errors: list[str | None] = [None] * self.n
@@ -207,7 +295,9 @@ class BrakingCore:
     # ---- actions -----------------------------------------------------------------------------
 
     def commands(self, actions: Any) -> np.ndarray:
-        """Validate the (n, channels) actions and convert them to modulator commands (n, 4)."""
+        """Validate the (n, channels) actions and expand them to per-wheel actions (n, 4) in
+        [-1, 1] (valve: -1 release, 0 hold, +1 apply); the kernel turns them into modulator
+        commands each ECU period."""
         a = np.asarray(actions)
         want = (self.n, self.channels)
         if a.shape != want:
@@ -233,10 +323,10 @@ class BrakingCore:
         else:
             c = a.astype(np.float64)
             if not np.isfinite(c).all():
-                raise ValueError(f"continuous actions must be finite, got {a.tolist()}")
+                raise ValueError(f"{self.action_mode} actions must be finite, got {a.tolist()}")
             np.minimum(c, 1.0, out=c)  # documented: outside the box -> clipped
             np.maximum(c, -1.0, out=c)
-        cmd = self.CMD
+        cmd = self.ACT
         if self.channels == 4:
             cmd[:] = c
         else:
@@ -264,7 +354,7 @@ class BrakingCore:
             v0 = math.hypot(x[S.S_U], x[S.S_V])
             mu = b.RS[i, S.RS_MU_PEAK]
             self.E[i, K.E_D_IDEAL] = v0 * v0 / (2.0 * mu * G)
-            K.task_reset_row(x, b.RS[i], self.E[i], self.cst, self.OBS[i])
+            K.task_reset_row(x, b.RS[i], self.E[i], b.sim.pv, b.qa, self.cst, self.OBS[i])
             self.failed[i] = False
             self.errors[i] = None
             self.choices[i] = ch
@@ -291,8 +381,9 @@ class BrakingCore:
 
     # ---- step ----------------------------------------------------------------------------------
 
-    def step(self, cmd: np.ndarray) -> None:
-        """Advance every row by one control period with commands ``cmd`` (n, 4)."""
+    def step(self, act: np.ndarray) -> None:
+        """Advance every row by one decision period with per-wheel actions ``act`` (n, 4)
+        (from :meth:`commands`)."""
         b = self.batch
         sim = b.sim
         kern = K.env_step_parallel if self.parallel else K.env_step_serial
@@ -309,7 +400,8 @@ class BrakingCore:
             b.SV,
             b.PT,
             b.PVV,
-            cmd,
+            act,
+            self.CMD,
             self.dt,
             self.n_sub,
             self.cst,

@@ -13,7 +13,8 @@ import math
 from numba import njit, prange
 
 from abs_gym.envs import observation as ob
-from abs_gym.physics.abs_bosch import LPD_N_STATE, lpdiff_step
+from abs_gym.physics.abs_bosch import ABS_N_STATE, LPD_N_STATE, bosch_reset, bosch_step, lpdiff_step
+from abs_gym.physics.body import C_Y, PV_CORNER, PV_CORNER_STRIDE
 from abs_gym.physics.integrate import step_row
 from abs_gym.physics.magic_formula import mf_forces
 from abs_gym.physics.state import (
@@ -53,7 +54,12 @@ E_LAT = E_MAXLAT + 1  # lateral deviation now [m]
 E_HEAD = E_LAT + 1  # heading error now [rad]
 E_STEPS = E_HEAD + 1
 E_RET = E_STEPS + 1  # return so far
-E_N = E_RET + 1
+E_VHAT = E_RET + 1  # ECU vehicle-speed estimate: accelerometer + wheel speeds [m/s]
+E_KHAT = E_VHAT + 1  # 4 estimated longitudinal slips (from E_VHAT)
+E_ACT = E_KHAT + 4  # 4 actions in force (per wheel, in [-1, 1]; held over the decision period)
+E_PHI = E_ACT + 4  # shaping potential of the state at the last decision
+E_BOSCH = E_PHI + 1  # ABS_N_STATE: the Bosch controller of the "residual" mode
+E_N = E_BOSCH + ABS_N_STATE
 
 # ---- constants C[...] -------------------------------------------------------------------------
 C_DT = 0  # control period [s]
@@ -74,7 +80,29 @@ C_LAT_SCALE = 14  # [m]
 C_YAW_SCALE = 15  # [rad/s]
 C_N_CH = 16  # channels of the action (4 or 3)
 C_PRIV = 17  # 1: privileged observation
-C_N = 18
+C_MODE = 18  # action mode (M_*)
+C_N_ECU = 19  # ECU periods per decision (the action is held over them)
+C_SLIP_MAX = 20  # "slip_target": |target slip| of action +1
+C_SLIP_GAIN = 21  # "slip_target": inner-loop gain [command per unit slip error]
+C_SLIP_TRUE = 22  # "slip_target": 1 = the inner loop reads the true slip (idealised)
+C_P_MAX = 23  # "pressure_target": target pressure of action +1 [Pa]
+C_P_BAND = 24  # "pressure_target": pressure error of a full-rate command [Pa]
+C_RES_SCALE = 25  # "residual": bound of the learned correction
+C_V_LOW = 26  # inner loops: full apply below this estimated speed [m/s]
+C_OBS_GAIN = 27  # speed estimate: pull towards the wheel-speed reference [1/s]
+C_W_SHAPE = 28  # weight of the potential-based shaping term
+C_GAMMA = 29  # discount per decision step of the shaping term
+C_SLIP_VREF = 30  # "slip_target": the gain falls in proportion to the speed below this [m/s]
+C_OBS_AMAX = 31  # speed estimate: largest upward correction rate [m/s^2]
+C_OBS_PFREE = 32  # speed estimate: a wheel with less caliper pressure rolls free [Pa]
+C_N = 33
+
+# action modes (C_MODE)
+M_VALVE = 0
+M_RATE = 1
+M_PTARGET = 2
+M_SLIP = 3
+M_RESIDUAL = 4
 
 # reward terms (columns of TERMS)
 T_DIST = 0
@@ -82,8 +110,10 @@ T_LOCK = 1
 T_LAT = 2
 T_YAW = 3
 T_SWITCH = 4
-N_TERMS = 5
-TERM_NAMES = ("distance", "lock", "lateral", "yaw", "switch")
+T_SHAPE = 5
+N_TERMS = 6
+TERM_NAMES = ("distance", "lock", "lateral", "yaw", "switch", "shaping")
+G = 9.81
 
 
 @njit(cache=True)
@@ -130,13 +160,15 @@ def _observe_row(x, rs, e, cst, obs):
         obs[ob.O_OMEGA + w] = x[S_OMEGA + w] * ob.S_OMEGA
         obs[ob.O_ALPHA + w] = e[E_ALPHA + w] * ob.S_ALPHA
         obs[ob.O_P + w] = x[O_PCAL + w] * ob.S_P
-        obs[ob.O_PREV + w] = e[E_PREV + w]
+        obs[ob.O_PREV + w] = e[E_ACT + w]
+        obs[ob.O_KHAT + w] = e[E_KHAT + w]
     obs[ob.O_PM] = x[O_PM] * ob.S_P
     obs[ob.O_AX] = x[O_AX] * ob.S_ACC
     obs[ob.O_AY] = x[O_AY] * ob.S_ACC
     obs[ob.O_YAW] = x[S_R] * ob.S_YAW
     obs[ob.O_STEER] = x[O_HW] * ob.S_STEER
     obs[ob.O_VEST] = e[E_VEST] * ob.S_SPEED
+    obs[ob.O_VHAT] = e[E_VHAT] * ob.S_SPEED
     if cst[C_PRIV] > 0.5:
         obs[ob.O_SPEED] = math.hypot(x[S_U], x[S_V]) * ob.S_SPEED
         for w in range(4):
@@ -156,7 +188,37 @@ def _observe_row(x, rs, e, cst, obs):
 
 
 @njit(cache=True)
-def task_reset_row(x, rs, e, cst, obs):
+def _wheel_ref(x, pv, cst, w):
+    """Vehicle (reference-point) longitudinal speed implied by wheel ``w`` [m/s]: its
+    peripheral speed ``omega r_nom`` corrected by the yaw rate for the corner's lateral
+    position (a corner at body y moves at ``U - r y``)."""
+    y = pv[PV_CORNER + w * PV_CORNER_STRIDE + C_Y]
+    return x[S_OMEGA + w] * cst[C_R_NOM] + x[S_R] * y
+
+
+@njit(cache=True)
+def _slip_estimates(x, pv, e, cst):
+    """Estimated slip per wheel ``omega r_nom / (v_hat - r y) - 1`` from ``E_VHAT``."""
+    v = e[E_VHAT]
+    for w in range(4):
+        y = pv[PV_CORNER + w * PV_CORNER_STRIDE + C_Y]
+        vc = v - x[S_R] * y
+        if vc < 1.0:
+            vc = 1.0
+        k = x[S_OMEGA + w] * cst[C_R_NOM] / vc - 1.0
+        e[E_KHAT + w] = min(2.0, max(-2.0, k))
+
+
+@njit(cache=True)
+def potential(x, rs, e):
+    """Shaping potential: minus the remaining ideal stopping distance ``v^2/(2 mu g)`` in units
+    of the episode's ideal distance (``-1`` at brake application, ``0`` at rest)."""
+    v2 = x[S_U] * x[S_U] + x[S_V] * x[S_V]
+    return -v2 / (2.0 * rs[RS_MU_PEAK] * G) / e[E_D_IDEAL]
+
+
+@njit(cache=True)
+def task_reset_row(x, rs, e, pv, qa, cst, obs):
     """Bookkeeping at brake application (after the lead-in); writes the first observation.
 
     ``e[E_D_IDEAL]`` must have been set by the caller.
@@ -168,12 +230,21 @@ def task_reset_row(x, rs, e, cst, obs):
     e[E_DIST0] = x[S_DIST]
     e[E_T0] = x[S_T]
     vmax = 0.0
+    vref = -1.0e9
+    mode = int(cst[C_MODE])
+    a0 = 1.0 if (mode == M_VALVE or mode == M_RATE) else 0.0
     for w in range(4):
         s = e[E_FILT + w * LPD_N_STATE : E_FILT + (w + 1) * LPD_N_STATE]
         lpdiff_step(s, x[S_OMEGA + w], cst[C_DT], cst[C_FC])
         e[E_PREV + w] = 1.0
+        e[E_ACT + w] = a0
         vmax = max(vmax, x[S_OMEGA + w] * cst[C_R_NOM])
+        vref = max(vref, _wheel_ref(x, pv, cst, w))
     e[E_VEST] = vmax
+    e[E_VHAT] = max(vref, 0.0)
+    _slip_estimates(x, pv, e, cst)
+    e[E_PHI] = potential(x, rs, e)
+    bosch_reset(e[E_BOSCH : E_BOSCH + ABS_N_STATE], qa)
     lat, head = path_errors(x, rs)
     e[E_LAT] = lat
     e[E_HEAD] = head
@@ -181,54 +252,94 @@ def task_reset_row(x, rs, e, cst, obs):
 
 
 @njit(cache=True)
-def task_step_row(x, rs, e, cst, act, dist_prev, obs, terms):
-    """Sensors, reward terms and episode-end flags of one row after its physics substeps.
+def ecu_commands(x, e, qa, cst, act, cmd):
+    """The modulator commands of one ECU period from the actions in force ``act`` (4,) and what
+    the ECU measures now (action-mode table: ``AbsBrakingEnv`` "Action Space")."""
+    mode = int(cst[C_MODE])
+    if mode == M_VALVE or mode == M_RATE:
+        for w in range(4):
+            cmd[w] = act[w]
+    elif mode == M_PTARGET:
+        for w in range(4):
+            target = cst[C_P_MAX] * 0.5 * (act[w] + 1.0)
+            c = (target - x[O_PCAL + w]) / cst[C_P_BAND]
+            cmd[w] = min(1.0, max(-1.0, c))
+    elif mode == M_SLIP:
+        low = e[E_VHAT] < cst[C_V_LOW]
+        for w in range(4):
+            target = -cst[C_SLIP_MAX] * 0.5 * (act[w] + 1.0)
+            k = x[O_KAPPA + w] if cst[C_SLIP_TRUE] > 0.5 else e[E_KHAT + w]
+            # gain on the slip velocity error: slip dynamics speed up as 1/v
+            c = cst[C_SLIP_GAIN] * min(1.0, e[E_VHAT] / cst[C_SLIP_VREF]) * (k - target)
+            if low:
+                c = 1.0
+            cmd[w] = min(1.0, max(-1.0, c))
+    else:  # M_RESIDUAL: the Bosch ABS's valve command + the bounded correction
+        bosch_step(
+            e[E_BOSCH : E_BOSCH + ABS_N_STATE], qa, cst[C_DT], x[S_OMEGA : S_OMEGA + 4], x[O_PM], cmd
+        )
+        for w in range(4):
+            c = cmd[w] + cst[C_RES_SCALE] * act[w]
+            cmd[w] = min(1.0, max(-1.0, c))
 
-    ``act`` (4,) the modulator commands applied in this step; ``dist_prev`` the path length
-    before the step. Returns (terminated, truncated).
-    """
+
+@njit(cache=True)
+def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
+    """Sensors and reward terms after the physics substeps of one ECU period (``terms`` are
+    accumulated over the decision period). Returns True when the car has stopped."""
     dt = cst[C_DT]
-    # ---- sensors: filtered wheel accelerations, ECU-style speed estimate ----
+    # ---- sensors: filtered wheel accelerations, reference speed, fused speed estimate ----
     vmax = 0.0
+    vref = -1.0e9
+    vfree = -1.0e9
     for w in range(4):
         s = e[E_FILT + w * LPD_N_STATE : E_FILT + (w + 1) * LPD_N_STATE]
         e[E_ALPHA + w] = lpdiff_step(s, x[S_OMEGA + w], dt, cst[C_FC])
         vmax = max(vmax, x[S_OMEGA + w] * cst[C_R_NOM])
+        vw = _wheel_ref(x, pv, cst, w)
+        vref = max(vref, vw)
+        if x[O_PCAL + w] < cst[C_OBS_PFREE]:
+            vfree = max(vfree, vw)
     v_prev = e[E_VEST]
     e[E_VEST] = min(max(vmax, v_prev - cst[C_VEST_DECEL] * dt), v_prev + cst[C_VEST_ACCEL] * dt)
+    # accelerometer prediction, pulled up towards the fastest wheel (a braked wheel is never
+    # faster than the car; all four can be slower together)
+    # The correction rate is capped: a wheel that overshoots the car's speed (the tyre's
+    # carcass wind-up at low speed, up to +10 % slip with the string models) must not drag the
+    # estimate up; the accelerometer integral itself drifts slowly.
+    v = e[E_VHAT] + dt * x[O_AX]
+    k = min(1.0, dt * cst[C_OBS_GAIN])
+    if vref > v:
+        v += min(k * (vref - v), dt * cst[C_OBS_AMAX])
+    elif vfree > -1.0e8:
+        # an unbraked wheel rolls at the car's speed: the estimate may also come down to it
+        v += max(k * (vfree - v), -dt * cst[C_OBS_AMAX])
+    e[E_VHAT] = max(v, 0.0)
+    _slip_estimates(x, pv, e, cst)
     # ---- reward terms ----
     speed = math.hypot(x[S_U], x[S_V])
     ds = x[S_DIST] - dist_prev
-    terms[T_DIST] = -cst[C_W_DIST] * ds / e[E_D_IDEAL]
+    terms[T_DIST] += -cst[C_W_DIST] * ds / e[E_D_IDEAL]
     n_lock = 0.0
     if speed > cst[C_LOCK_SPEED]:
         for w in range(4):
             if x[O_KAPPA + w] < cst[C_LOCK_SLIP]:
                 n_lock += 1.0
-    terms[T_LOCK] = -cst[C_W_LOCK] * dt * n_lock / 4.0
+    terms[T_LOCK] += -cst[C_W_LOCK] * dt * n_lock / 4.0
     e[E_LOCK] += dt * n_lock / 4.0
     lat, head = path_errors(x, rs)
     e[E_LAT] = lat
     e[E_HEAD] = head
     e[E_MAXLAT] = max(e[E_MAXLAT], abs(lat))
-    terms[T_LAT] = -cst[C_W_LAT] * dt * (lat / cst[C_LAT_SCALE]) ** 2
+    terms[T_LAT] += -cst[C_W_LAT] * dt * (lat / cst[C_LAT_SCALE]) ** 2
     r_ref = x[S_U] * rs[RS_REF_CURV]
-    terms[T_YAW] = -cst[C_W_YAW] * dt * ((x[S_R] - r_ref) / cst[C_YAW_SCALE]) ** 2
-    n_ch = int(cst[C_N_CH])
+    terms[T_YAW] += -cst[C_W_YAW] * dt * ((x[S_R] - r_ref) / cst[C_YAW_SCALE]) ** 2
     sw = 0.0
     for w in range(4):
-        sw += abs(act[w] - e[E_PREV + w])
-        e[E_PREV + w] = act[w]
-    terms[T_SWITCH] = -cst[C_W_SWITCH] * sw / (2.0 * 4.0) if n_ch > 0 else 0.0
-    r = 0.0
-    for k in range(N_TERMS):
-        r += terms[k]
-    e[E_RET] += r
-    e[E_STEPS] += 1.0
-    _observe_row(x, rs, e, cst, obs)
-    terminated = speed < cst[C_V_STOP]
-    truncated = (not terminated) and (x[S_T] - e[E_T0] >= cst[C_T_MAX] - 1.0e-9)
-    return terminated, truncated
+        sw += abs(cmd[w] - e[E_PREV + w])
+        e[E_PREV + w] = cmd[w]
+    terms[T_SWITCH] += -cst[C_W_SWITCH] * sw / (2.0 * 4.0)
+    return speed < cst[C_V_STOP]
 
 
 @njit(cache=True)
@@ -256,47 +367,53 @@ def peak_slip(p, fz, mu_x, mu_y):
 
 
 # ---- fused physics + task step -------------------------------------------------------------
-# One row = the vehicle's substeps (exactly the body of integrate.step_batch's row loop, through
-# integrate.step_row) followed by the task's sensors/reward. Serial for small batches (no
-# thread launch), prange for large ones; both call the same row function.
+# One row = per ECU period: the modulator commands (action mode), the vehicle's substeps
+# (exactly the body of integrate.step_batch's row loop, through integrate.step_row) and the
+# ECU's sensors / reward terms; C_N_ECU periods per decision, then the shaping term, the
+# observation and the episode-end flags. Serial for small batches (no thread launch), prange for
+# large ones; both call the same row function.
 
 
 @njit(cache=True)
-def env_row(x, rs, e, pv, p, q, qb, qa, st, sv, pt, pvv, cmd, dt, n_sub, cst, obs, terms):
+def env_row(x, rs, e, pv, p, q, qb, qa, st, sv, pt, pvv, act, cmd, dt, n_sub, cst, obs, terms):
     """Returns (bad slot or -1, terminated, truncated)."""
-    dist_prev = x[S_DIST]
-    bad = step_row(x, rs, pv, p, q, qb, qa, st, sv, pt, pvv, cmd, -1.0, dt, n_sub)
-    if bad >= 0:
-        return bad, True, False
-    te, tr = task_step_row(x, rs, e, cst, cmd, dist_prev, obs, terms)
-    return -1, te, tr
+    for k in range(N_TERMS):
+        terms[k] = 0.0
+    for w in range(4):
+        e[E_ACT + w] = act[w]
+    terminated = False
+    for _ in range(int(cst[C_N_ECU])):
+        ecu_commands(x, e, qa, cst, act, cmd)
+        dist_prev = x[S_DIST]
+        bad = step_row(x, rs, pv, p, q, qb, qa, st, sv, pt, pvv, cmd, -1.0, dt, n_sub)
+        if bad >= 0:
+            return bad, True, False
+        terminated = ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms)
+        if terminated:
+            break
+    # potential-based shaping F = gamma Phi(s') - Phi(s), Phi(terminal) = 0
+    phi = 0.0 if terminated else potential(x, rs, e)
+    terms[T_SHAPE] = cst[C_W_SHAPE] * (cst[C_GAMMA] * phi - e[E_PHI])
+    e[E_PHI] = phi
+    r = 0.0
+    for k in range(N_TERMS):
+        r += terms[k]
+    e[E_RET] += r
+    e[E_STEPS] += 1.0
+    _observe_row(x, rs, e, cst, obs)
+    truncated = (not terminated) and (x[S_T] - e[E_T0] >= cst[C_T_MAX] - 1.0e-9)
+    return -1, terminated, truncated
 
 
 @njit(cache=True)
 def env_step_serial(
-    X, RS, E, pv, p, q, qb, qa, ST, SV, PT, PVV, CMD, dt, n_sub, cst, OBS, TERMS, FLAGS, BAD
+    X, RS, E, pv, p, q, qb, qa, ST, SV, PT, PVV, ACT, CMD, dt, n_sub, cst, OBS, TERMS, FLAGS, BAD
 ):
     for i in range(X.shape[0]):
         b, te, tr = env_row(
-            X[i],
-            RS[i],
-            E[i],
-            pv,
-            p,
-            q,
-            qb,
-            qa,
-            ST[i],
-            SV[i],
-            PT[i],
-            PVV[i],
-            CMD[i],
-            dt,
-            n_sub,
-            cst,
-            OBS[i],
-            TERMS[i],
-        )
+            X[i], RS[i], E[i], pv, p, q, qb, qa, ST[i], SV[i], PT[i], PVV[i], ACT[i], CMD[i],
+            dt, n_sub, cst, OBS[i], TERMS[i],
+        )  # fmt: skip
         BAD[i] = b
         FLAGS[i, 0] = te
         FLAGS[i, 1] = tr
@@ -304,29 +421,13 @@ def env_step_serial(
 
 @njit(cache=True, parallel=True)
 def env_step_parallel(
-    X, RS, E, pv, p, q, qb, qa, ST, SV, PT, PVV, CMD, dt, n_sub, cst, OBS, TERMS, FLAGS, BAD
+    X, RS, E, pv, p, q, qb, qa, ST, SV, PT, PVV, ACT, CMD, dt, n_sub, cst, OBS, TERMS, FLAGS, BAD
 ):
     for i in prange(X.shape[0]):
         b, te, tr = env_row(
-            X[i],
-            RS[i],
-            E[i],
-            pv,
-            p,
-            q,
-            qb,
-            qa,
-            ST[i],
-            SV[i],
-            PT[i],
-            PVV[i],
-            CMD[i],
-            dt,
-            n_sub,
-            cst,
-            OBS[i],
-            TERMS[i],
-        )
+            X[i], RS[i], E[i], pv, p, q, qb, qa, ST[i], SV[i], PT[i], PVV[i], ACT[i], CMD[i],
+            dt, n_sub, cst, OBS[i], TERMS[i],
+        )  # fmt: skip
         BAD[i] = b
         FLAGS[i, 0] = te
         FLAGS[i, 1] = tr

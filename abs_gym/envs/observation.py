@@ -17,17 +17,24 @@ index  signal                           unit        scale        note
 15     yaw rate r                       rad/s       1/2          SAE (clockwise positive)
 16     hand-wheel angle                 rad         1/4          positive = counter-clockwise
 17     reference speed estimate         m/s         1/64         from wheel speeds only (ECU)
-18-21  previous action (modulator cmd)  -           1            -1 release .. +1 apply
+18-21  previous action per wheel        -           1            in [-1, 1] (valve: -1/0/+1)
+22     ECU vehicle-speed estimate       m/s         1/64         accelerometer + wheel speeds
+23-26  ECU slip estimate per wheel      -           1            from index 22; clipped [-2, 2]
 =====  ===============================  ==========  ===========  =================================
+
+Index 17 is the classic reference speed (the fastest wheel, falling at most 1.2 g): it cannot
+see the common slip of four braked wheels. Index 22 is the ECU's fused estimate
+(``AbsBrakingEnv`` "Observation Space"): the integrated longitudinal accelerometer, pulled up
+towards the fastest wheel's yaw-corrected speed, so that it holds when all four wheels slip.
 
 With ``privileged=True`` (research only; a real ECU has none of these) follow:
 
 =====  ===============================  ==========  ===========
-22     true vehicle speed               m/s         1/64
-23-26  true longitudinal slip kappa     -           1            (clipped to [-2, 2])
-27     surface peak friction mu         -           1
-28     lateral deviation from path      m           1/4
-29     heading error                    rad         1
+27     true vehicle speed               m/s         1/64
+28-31  true longitudinal slip kappa     -           1            (clipped to [-2, 2])
+32     surface peak friction mu         -           1
+33     lateral deviation from path      m           1/4
+34     heading error                    rad         1
 =====  ===============================  ==========  ===========
 """
 
@@ -47,13 +54,15 @@ O_YAW = 15
 O_STEER = 16
 O_VEST = 17
 O_PREV = 18
-N_OBS = 22
-O_SPEED = 22
-O_KAPPA = 23
-O_MU = 27
-O_LAT = 28
-O_HEAD = 29
-N_OBS_PRIV = 30
+O_VHAT = 22
+O_KHAT = 23
+N_OBS = 27
+O_SPEED = 27
+O_KAPPA = 28
+O_MU = 32
+O_LAT = 33
+O_HEAD = 34
+N_OBS_PRIV = 35
 
 S_OMEGA = 1.0 / 64.0
 S_ALPHA = 1.0 / 512.0
@@ -87,6 +96,8 @@ def decode_observation(obs: np.ndarray) -> dict[str, np.ndarray | float]:
         "steer": float(o[O_STEER] / S_STEER),
         "v_est": float(o[O_VEST] / S_SPEED),
         "prev_action": o[O_PREV : O_PREV + 4].copy(),
+        "v_hat": float(o[O_VHAT] / S_SPEED),
+        "slip_estimate": o[O_KHAT : O_KHAT + 4].copy(),
     }
     if o.shape[0] == N_OBS_PRIV:
         out["speed"] = float(o[O_SPEED] / S_SPEED)

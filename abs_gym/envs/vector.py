@@ -76,6 +76,10 @@ class AbsBrakingVectorEnv(VectorEnv):
     def control_period(self) -> float:
         return self.core.control_period
 
+    @property
+    def decision_period(self) -> float:
+        return self.core.decision_period
+
     def _rng_for(self, seed: int | None) -> np.random.Generator:
         # the same construction as gymnasium.utils.seeding.np_random (used by Env.reset)
         from gymnasium.utils import seeding

@@ -23,7 +23,7 @@ normalize_obs: true
 normalize_reward: true
 checkpoint_freq: 8192
 env:
-  action_mode: continuous
+  action_mode: pressure_rate
   tyre_model: random
   surface: random
   manoeuvre: straight
@@ -40,6 +40,7 @@ learner:
   action: rate              # network output = the env's pressure-rate command
   reward_shaping: 1.0       # speed potential -(v/v0)^2, training only
 pretrain:
+  method: oracle
   steps: 500                # x 32 envs per DAgger round
   iterations: 6
   beta: 0.5
