@@ -54,6 +54,7 @@ POLICY_ENV_KEYS = (
     "decision_period",
     "slip_source",
     "slip_target_max",
+    "slip_target_mid",
     "slip_gain",
     "slip_gain_speed",
     "pressure_target_max_bar",

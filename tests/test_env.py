@@ -119,7 +119,7 @@ def test_reward_terms_sum_to_reward():
     for _ in range(3000):
         obs, r, te, tr, info = env.step(rng.integers(0, 3, 4))
         terms = [v for k, v in info.items() if k.startswith("reward_")]
-        assert len(terms) == 5
+        assert len(terms) == 6  # distance, lock, lateral, yaw, switch, shaping
         assert r == pytest.approx(sum(terms), abs=1e-12)
         total += r
         if te or tr:

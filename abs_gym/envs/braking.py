@@ -27,16 +27,29 @@ class AbsBrakingEnv(gym.Env):
     can only hold or release pressure, as a real ABS.
 
     ## Action Space
-    ``action_mode="continuous"`` (default): ``Box(-1, 1, (channels,), float32)``, the commanded
-    caliper pressure rate as a fraction of the hydraulic limit per channel (-1 full release,
-    0 hold, +1 full apply; apply never exceeds the master-cylinder pressure). Actions outside
-    the box are clipped. ``action_mode="valve"``: ``MultiDiscrete([3] * channels)``: 0 release
-    (outlet valve open), 1 hold (both closed), 2 apply (inlet open), the modulator's solenoid
-    states. ``channels=4``: FL, FR, RL, RR; ``channels=3``: FL, FR and one rear channel driving
-    both rear wheels (select-low hardware). A NaN or wrongly shaped action raises ValueError.
+    ``action_mode`` (all but ``"valve"``: ``Box(-1, 1, (channels,), float32)``, actions outside
+    the box clipped; a NaN or wrongly shaped action raises ValueError). The action is held for
+    the decision period; the modes with an inner loop recompute the modulator command from it
+    every ECU period (``control_period``, 2 ms) inside the numba kernel:
+
+    | mode | action a per channel | a = 0 means | physical meaning |
+    |---|---|---|---|
+    | ``"valve"`` | ``MultiDiscrete([3] * channels)``: 0 release, 1 hold, 2 apply | (1 = hold) | the modulator's inlet/outlet solenoid states (switching delays apply) |
+    | ``"pressure_rate"`` (alias ``"continuous"``) | -1 full release .. +1 full apply | hold the pressure | commanded caliper pressure rate as a fraction of the orifice limit (a proportional valve, lag ``tau_continuous``) |
+    | ``"pressure_target"`` | target ``p* = p_max (a + 1)/2``, ``p_max = pressure_target_max_bar`` (160 bar) | ``p* = 80 bar`` | the modulator tracks ``p*`` on the measured caliper pressure: rate command ``clip((p* - p)/4 bar, -1, 1)``; never above the master pressure |
+    | ``"slip_target"`` | target slip ``k* = -slip_target_max (a + 1)/2`` (linear, 0 .. -0.25); with ``slip_target_mid=m``: ``k* = -m (slip_target_max/m)^a`` (log scale) | ``k* = -0.125`` (log: ``-m``) | an inner wheel-slip loop drives each wheel to ``k*``: rate command ``clip(slip_gain min(1, v_hat/slip_gain_speed) (k - k*), -1, 1)`` (gain 10 per unit slip, falling below 20 m/s because the slip dynamics speed up as 1/v), full apply below 7 km/h; ``k`` is the ECU's slip estimate (``slip_source="estimate"``, default) or the true slip (``"true"``, idealised studies) |
+    | ``"residual"`` | correction ``u = clip(c_Bosch + residual_scale a, -1, 1)`` | the Bosch ABS's command | the paper's 8-phase ABS (its own speed estimate, abs_bosch.py) runs in the kernel; its valve command -1/0/+1 plus the bounded learned correction is sent as a pressure rate (no solenoid delays, so a = 0 brakes within 1 % of the valve-mode Bosch baseline) |
+
+    ``channels=4``: FL, FR, RL, RR; ``channels=3``: FL, FR and one rear channel driving both rear
+    wheels (select-low hardware). The driver demands full braking (120 bar); no mode brakes
+    harder than the master cylinder.
+
+    ``decision_period`` [s]: a whole multiple of ``control_period``; default 10 ms for
+    ``"pressure_target"``, ``"slip_target"`` and ``"residual"``, the control period (2 ms) for
+    ``"valve"`` and ``"pressure_rate"`` (their v0 behaviour). One ``step()`` = one decision.
 
     ## Observation Space
-    ``Box(-8, 8, (22,), float64)`` (30 with ``privileged=True``): what an ABS/ESC ECU measures,
+    ``Box(-8, 8, (27,), float64)`` (35 with ``privileged=True``): what an ABS/ESC ECU measures,
     scaled by powers of two (exact; :func:`abs_gym.envs.observation.decode_observation`):
 
     | index | signal | unit | scale |
@@ -49,28 +62,51 @@ class AbsBrakingEnv(gym.Env):
     | 14 | lateral acceleration (body y, SAE right) | m/s^2 | 1/16 |
     | 15 | yaw rate (SAE, clockwise positive) | rad/s | 1/2 |
     | 16 | hand-wheel angle (SAE: left negative) | rad | 1/4 |
-    | 17 | reference-speed estimate from the wheel speeds | m/s | 1/64 |
-    | 18-21 | previous modulator command per wheel | - | 1 |
-    | 22 | (privileged) true vehicle speed | m/s | 1/64 |
-    | 23-26 | (privileged) true longitudinal slip kappa | - | 1 |
-    | 27 | (privileged) surface peak friction mu | - | 1 |
-    | 28 | (privileged) lateral deviation from the intended path | m | 1/4 |
-    | 29 | (privileged) heading error | rad | 1 |
+    | 17 | reference speed: fastest wheel, falling at most 1.2 g | m/s | 1/64 |
+    | 18-21 | previous action per wheel (valve: -1/0/+1) | - | 1 |
+    | 22 | ECU vehicle-speed estimate (accelerometer + wheel speeds) | m/s | 1/64 |
+    | 23-26 | ECU slip estimate per wheel (from index 22) | - | 1 |
+    | 27 | (privileged) true vehicle speed | m/s | 1/64 |
+    | 28-31 | (privileged) true longitudinal slip kappa | - | 1 |
+    | 32 | (privileged) surface peak friction mu | - | 1 |
+    | 33 | (privileged) lateral deviation from the intended path | m | 1/4 |
+    | 34 | (privileged) heading error | rad | 1 |
+
+    ECU state estimation (every ECU period, in the kernel): ``v_hat`` integrates the measured
+    longitudinal acceleration and is pulled up towards the fastest wheel's speed (each wheel's
+    ``omega r_nom`` corrected by the yaw rate for its lateral position) with gain 20 1/s, at
+    most 0.2 m/s^2 (a wheel overshooting the car's speed must not drag it up), and pulled
+    towards (also down to) a wheel braked below 6 bar, which rolls free. So it holds when all
+    four wheels slip together (wet, snow), where index 17 reads low by about the slip. Slip
+    estimate: ``omega r_nom / (v_hat - r y_wheel) - 1``. The Bosch baseline keeps its own
+    estimate (the paper's, index 17's law).
 
     ## Rewards
-    Per step (control period ``dt_c``), the sum of five terms, each in ``info``
-    (``reward_distance`` ... ``reward_switch``) and summing to the reward:
+    Per step (one decision), the sum of six terms, each in ``info``
+    (``reward_distance`` ... ``reward_shaping``) and summing to the reward; the first five
+    are summed over the ECU periods of the decision (``dt_c`` each):
 
     ``r = -w_d ds/d_ideal - w_l dt_c n_lock/4 - w_y dt_c (e_lat/1 m)^2
-          - w_r dt_c ((r - U c_path)/0.5 rad/s)^2 - w_s sum|u - u_prev|/8``
+          - w_r dt_c ((r - U c_path)/0.5 rad/s)^2 - w_s sum|u - u_prev|/8 + F``
 
-    with ``ds`` the path length travelled in the step, ``d_ideal = v0^2/(2 mu g)`` the ideal
-    stopping distance at the surface's peak friction (so the distance terms of an episode sum
-    to ``-w_d`` x braking distance / ideal distance), ``n_lock`` the number of wheels with slip
-    below -0.5 while the car is faster than 3 m/s, ``e_lat`` the lateral deviation from the
-    intended path (the straight line, or the arc the car was on at brake application),
-    ``c_path`` that path's curvature, ``u`` the modulator commands. Default weights
-    ``w_d=1, w_l=0.5, w_y=1, w_r=1, w_s=2e-4`` (``reward_weights={...}``).
+    with ``ds`` the path length travelled, ``d_ideal = v0^2/(2 mu g)`` the ideal stopping
+    distance at the surface's peak friction (so the distance terms of an episode sum to
+    ``-w_d`` x braking distance / ideal distance, whatever the shaping), ``n_lock`` the number
+    of wheels with slip below -0.5 while the car is faster than 3 m/s, ``e_lat`` the lateral
+    deviation from the intended path (the straight line, or the arc the car was on at brake
+    application), ``c_path`` that path's curvature, ``u`` the modulator commands. Default
+    weights ``w_d=1, w_l=0.5, w_y=1, w_r=1, w_s=2e-4`` (``reward_weights={...}``).
+
+    ``F = shaping (shaping_gamma Phi(s') - Phi(s))`` is potential-based shaping (Ng, Harada &
+    Russell 1999) with ``Phi(s) = -v^2/(2 mu g)/d_ideal``, minus the remaining ideal stopping
+    distance in units of ``d_ideal`` (-1 at brake application), and ``Phi = 0`` at the terminal
+    state (stopped). Off by default (``shaping=0``). Invariance: with ``shaping_gamma`` equal to
+    the learner's discount per decision, the optimal policies of the discounted task are
+    unchanged (Ng et al., Theorem 1); with ``shaping_gamma = 1`` the shaping terms of an episode
+    that stops sum to exactly ``shaping`` (the undiscounted return, i.e. the score, is shifted
+    by a constant, so its ranking of policies is unchanged). Per step at ``shaping_gamma = 1``,
+    distance term + F ~ ``v dt (|a|/(mu g) - 1)/d_ideal``: zero while the car decelerates at
+    the surface's peak friction, negative otherwise.
 
     ## Starting State
     At brake application after the lead-in: speed ``speed`` (default 70 km/h, the paper's),
@@ -89,7 +125,12 @@ class AbsBrakingEnv(gym.Env):
     ## Arguments
     ``gymnasium.make("abs_gym/AbsBraking-v0", **kwargs)``:
 
-    * ``action_mode``: ``"continuous"`` | ``"valve"``; ``channels``: 4 | 3;
+    * ``action_mode``: ``"valve"`` | ``"pressure_rate"`` (= ``"continuous"``, the default) |
+      ``"pressure_target"`` | ``"slip_target"`` | ``"residual"``; ``channels``: 4 | 3;
+    * ``decision_period`` [s]; ``slip_source`` (``"estimate"`` | ``"true"``),
+      ``slip_target_max`` (0.25), ``slip_target_mid`` (None: linear scale), ``slip_gain`` (10),
+      ``slip_gain_speed`` (20 m/s), ``pressure_target_max_bar`` (160), ``residual_scale`` (1);
+      ``shaping`` (0), ``shaping_gamma`` (0.99): see the tables above;
     * ``tyre_model``: ``"stretched_string"`` | ``"modified_string"`` | ``"contact_mass"`` |
       ``"random"`` | a list of names (drawn per episode);
     * ``surface``: ``"dry"`` | ``"wet"`` | ``"snow"`` | ``"random"`` | a list | a friction
@@ -114,7 +155,11 @@ class AbsBrakingEnv(gym.Env):
     from ``self.np_random`` (``reset(seed=...)``).
 
     ## Version History
-    * v0: initial release.
+    * v0: initial release. The action modes other than ``"valve"`` / ``"continuous"``, the
+      decision period, the shaping term (off by default) and the ECU estimate in the
+      observation (indices 22-26; the privileged entries moved from 22 to 27) were added to v0;
+      for the same kwargs the dynamics and rewards of the old modes are unchanged (the reward
+      has a sixth term, 0 unless ``shaping`` is set).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}

@@ -130,6 +130,7 @@ class BrakingCore:
         decision_period: float | None = None,
         slip_source: str = "estimate",
         slip_target_max: float = 0.25,
+        slip_target_mid: float | None = None,
         slip_gain: float = 10.0,
         slip_gain_speed: float = 20.0,
         pressure_target_max_bar: float = 160.0,
@@ -167,6 +168,13 @@ class BrakingCore:
         ):
             if not (isinstance(v, (int, float)) and lo < v <= hi):
                 raise ConfigError(f"{name} must be a number in ({lo}, {hi}], got {v!r}")
+        if slip_target_mid is not None and not (
+            isinstance(slip_target_mid, (int, float)) and 0.0 < slip_target_mid < slip_target_max
+        ):
+            raise ConfigError(
+                f"slip_target_mid must be None (linear scale) or in (0, slip_target_max), "
+                f"got {slip_target_mid!r}"
+            )
         if not (isinstance(shaping, (int, float)) and math.isfinite(shaping) and shaping >= 0):
             raise ConfigError(f"shaping must be a finite weight >= 0, got {shaping!r}")
         if not (isinstance(shaping_gamma, (int, float)) and 0.0 < shaping_gamma <= 1.0):
@@ -268,6 +276,7 @@ class BrakingCore:
         cst[K.C_W_SHAPE] = shaping
         cst[K.C_GAMMA] = shaping_gamma
         cst[K.C_SLIP_VREF] = slip_gain_speed
+        cst[K.C_SLIP_MID] = 0.0 if slip_target_mid is None else float(slip_target_mid)
         self.cst = cst
         self.n_obs = ob.obs_size(self.privileged)
         self.E = np.zeros((self.n, K.E_N))

@@ -95,7 +95,8 @@ C_GAMMA = 29  # discount per decision step of the shaping term
 C_SLIP_VREF = 30  # "slip_target": the gain falls in proportion to the speed below this [m/s]
 C_OBS_AMAX = 31  # speed estimate: largest upward correction rate [m/s^2]
 C_OBS_PFREE = 32  # speed estimate: a wheel with less caliper pressure rolls free [Pa]
-C_N = 33
+C_SLIP_MID = 33  # "slip_target": |target| of action 0 on the log scale (0: linear scale)
+C_N = 34
 
 # action modes (C_MODE)
 M_VALVE = 0
@@ -266,8 +267,12 @@ def ecu_commands(x, e, qa, cst, act, cmd):
             cmd[w] = min(1.0, max(-1.0, c))
     elif mode == M_SLIP:
         low = e[E_VHAT] < cst[C_V_LOW]
+        mid = cst[C_SLIP_MID]
         for w in range(4):
-            target = -cst[C_SLIP_MAX] * 0.5 * (act[w] + 1.0)
+            if mid > 0.0:  # log scale: mid^2/max .. mid .. max
+                target = -mid * (cst[C_SLIP_MAX] / mid) ** act[w]
+            else:  # linear: 0 .. max
+                target = -cst[C_SLIP_MAX] * 0.5 * (act[w] + 1.0)
             k = x[O_KAPPA + w] if cst[C_SLIP_TRUE] > 0.5 else e[E_KHAT + w]
             # gain on the slip velocity error: slip dynamics speed up as 1/v
             c = cst[C_SLIP_GAIN] * min(1.0, e[E_VHAT] / cst[C_SLIP_VREF]) * (k - target)

@@ -1,0 +1,246 @@
+"""Action modes, decision period, the ECU speed/slip estimate and the shaping term of the env."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import abs_gym  # noqa: F401  (registers the ids)
+from abs_gym.envs import kernel as K
+from abs_gym.envs import observation as ob
+from abs_gym.envs.braking import AbsBrakingEnv
+from abs_gym.envs.vector import AbsBrakingVectorEnv
+from abs_gym.errors import ConfigError
+from abs_gym.physics import state as S
+
+BOX_MODES = ("pressure_rate", "pressure_target", "slip_target", "residual", "continuous")
+FAST = dict(tyre_model="stretched_string", surface="dry", speed=10.0)
+
+
+def _episode(env, action, seed=0, max_steps=20000):
+    env.reset(seed=seed)
+    rows = []
+    for _ in range(max_steps):
+        obs, r, te, tr, info = env.step(action)
+        x = env.core.batch.X[0]
+        rows.append((obs, r, info, x.copy()))
+        if te or tr:
+            break
+    return rows
+
+
+@pytest.mark.parametrize("mode", BOX_MODES)
+def test_box_modes_spaces_and_clipping(mode):
+    env = AbsBrakingEnv(action_mode=mode, **FAST)
+    assert env.action_space.shape == (4,)
+    assert float(env.action_space.low[0]) == -1.0 and float(env.action_space.high[0]) == 1.0
+    a = _episode(env, np.full(4, 5.0, dtype=np.float32), max_steps=30)
+    b = _episode(env, np.full(4, 1.0, dtype=np.float32), max_steps=30)
+    for (o1, r1, _, _), (o2, r2, _, _) in zip(a, b, strict=True):
+        np.testing.assert_array_equal(o1, o2)
+        assert r1 == r2
+    with pytest.raises(ValueError, match="finite"):
+        env.reset(seed=0)
+        env.step(np.array([np.nan, 0, 0, 0], dtype=np.float32))
+
+
+def test_continuous_is_an_alias_of_pressure_rate():
+    a = _episode(AbsBrakingEnv(action_mode="continuous", **FAST), np.full(4, 0.3, np.float32))
+    b = _episode(AbsBrakingEnv(action_mode="pressure_rate", **FAST), np.full(4, 0.3, np.float32))
+    assert len(a) == len(b)
+    for (o1, r1, _, _), (o2, r2, _, _) in zip(a, b, strict=True):
+        np.testing.assert_array_equal(o1, o2)
+        assert r1 == r2
+
+
+def test_zero_action_pressure_rate_holds():
+    """pressure_rate 0 = hold: once the proportional valve's lag (tau_continuous) has decayed,
+    the caliper pressure stays."""
+    env = AbsBrakingEnv(action_mode="pressure_rate", **FAST)
+    env.reset(seed=0)
+    for _ in range(20):
+        env.step(np.ones(4, np.float32))
+    for _ in range(30):
+        env.step(np.zeros(4, np.float32))
+    p0 = env.core.batch.X[0, S.O_PCAL : S.O_PCAL + 4].copy()
+    assert np.all(p0 > 1e5)
+    for _ in range(20):
+        env.step(np.zeros(4, np.float32))
+    np.testing.assert_allclose(env.core.batch.X[0, S.O_PCAL : S.O_PCAL + 4], p0, rtol=1e-4)
+
+
+def test_zero_action_pressure_target_tracks_the_mid_pressure():
+    """pressure_target 0 = half the range (80 bar), reached within 1 bar after 0.3 s."""
+    env = AbsBrakingEnv(action_mode="pressure_target", tyre_model="contact_mass", surface="dry")
+    env.reset(seed=0)
+    for _ in range(30):  # 0.3 s of 10 ms decisions
+        env.step(np.zeros(4, np.float32))
+    p = env.core.batch.X[0, S.O_PCAL : S.O_PCAL + 4]
+    np.testing.assert_allclose(p, 80.0e5, atol=1.0e5)
+
+
+def test_zero_action_residual_is_the_bosch_abs():
+    """residual 0 = the Bosch ABS's command (through the proportional modulator, without the
+    solenoid delays): the stop is within 1 % of the Bosch policy's in valve mode."""
+    from agents.evaluate import benchmark_suite, evaluate_policy
+
+    suite = benchmark_suite(1, ["contact_mass"], ["dry", "wet"], ["straight"])
+    bosch = evaluate_policy("bosch", suite, env_kwargs={"action_mode": "valve"})
+    env = AbsBrakingEnv(action_mode="residual", tyre_model="contact_mass", manoeuvre="straight")
+    for surface, ref in zip(("dry", "wet"), bosch, strict=True):
+        env.reset(seed=suite[0].seed, options={"surface": surface})
+        while True:
+            _, _, te, tr, info = env.step(np.zeros(4, np.float32))
+            if te or tr:
+                break
+        d = info["braking_distance_m"]
+        assert abs(d / ref["braking_distance_m"] - 1.0) < 0.01, (surface, d, ref)
+
+
+def test_residual_needs_the_ecu_period():
+    with pytest.raises(ConfigError, match="ECU period"):
+        AbsBrakingEnv(action_mode="residual", control_period=0.004)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"decision_period": 0.005}, "whole multiple"),
+        ({"decision_period": 0.0}, "whole multiple"),
+        ({"slip_source": "truth"}, "slip_source"),
+        ({"action_mode": "slip"}, "action_mode"),
+        ({"slip_target_max": 0.0}, "slip_target_max"),
+        ({"shaping": -1.0}, "shaping"),
+        ({"shaping_gamma": 1.5}, "shaping_gamma"),
+    ],
+)
+def test_bad_mode_options_are_named(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        AbsBrakingEnv(**{"action_mode": "slip_target", **kwargs})
+
+
+def test_decision_period_holds_the_action_over_ecu_periods():
+    """A 10 ms decision with a pressure-rate action = five 2 ms steps with the same action."""
+    a = np.full(4, -0.4, np.float32)
+    env10 = AbsBrakingEnv(action_mode="pressure_rate", decision_period=0.01, **FAST)
+    env2 = AbsBrakingEnv(action_mode="pressure_rate", **FAST)
+    assert env10.decision_period == pytest.approx(0.01) and env2.decision_period == 0.002
+    env10.reset(seed=3)
+    env2.reset(seed=3)
+    for _ in range(6):
+        o10, r10, te, _, _ = env10.step(a)
+        r2 = 0.0
+        for _ in range(5):
+            o2, r, _, _, _ = env2.step(a)
+            r2 += r
+        np.testing.assert_array_equal(o10, o2)
+        assert r10 == pytest.approx(r2, abs=1e-12)
+
+
+@pytest.mark.parametrize("mode", ["valve", "pressure_target", "slip_target", "residual"])
+def test_vector_row_equals_single_env(mode):
+    n = 3
+    venv = AbsBrakingVectorEnv(n, action_mode=mode, tyre_model="random", surface="random", speed=8.0)
+    envs = [AbsBrakingEnv(action_mode=mode, tyre_model="random", surface="random", speed=8.0)]
+    rng = np.random.default_rng(0)
+    obs_v, _ = venv.reset(seed=11)
+    singles = []
+    for i in range(n):
+        e = AbsBrakingEnv(action_mode=mode, tyre_model="random", surface="random", speed=8.0)
+        o, _ = e.reset(seed=11 + i)
+        np.testing.assert_array_equal(o, obs_v[i])
+        singles.append(e)
+    del envs
+    done = np.zeros(n, bool)
+    for _ in range(40):
+        if mode == "valve":
+            acts = rng.integers(0, 3, size=(n, 4))
+        else:
+            acts = rng.uniform(-1, 1, size=(n, 4)).astype(np.float32)
+        obs_v, r_v, te_v, tr_v, _ = venv.step(acts)
+        for i, e in enumerate(singles):
+            if done[i]:
+                continue
+            o, r, te, tr, _ = e.step(acts[i])
+            np.testing.assert_array_equal(o, obs_v[i])
+            assert r == r_v[i] and te == te_v[i] and tr == tr_v[i]
+            done[i] = te or tr
+
+
+@pytest.mark.parametrize("source", ["true", "estimate"])
+@pytest.mark.parametrize("surface, target", [("dry", 0.08), ("wet", 0.05), ("snow", 0.025)])
+def test_inner_slip_loop_tracks_a_constant_target(source, surface, target):
+    """slip_target: the inner loop holds the true slip of every wheel within 0.01 (mean
+    absolute error) of a constant target between 0.3 s and 10 m/s (contact mass, straight)."""
+    env = AbsBrakingEnv(
+        action_mode="slip_target",
+        tyre_model="contact_mass",
+        surface=surface,
+        slip_source=source,
+    )
+    a = np.full(4, 2.0 * target / 0.25 - 1.0, np.float32)
+    rows = _episode(env, a)
+    errs = []
+    for k, (_, _, _, x) in enumerate(rows):
+        t = (k + 1) * env.decision_period
+        if t > 0.3 and np.hypot(x[S.S_U], x[S.S_V]) > 10.0:
+            errs.append(np.abs(x[S.O_KAPPA : S.O_KAPPA + 4] + target))
+    err = np.mean(errs)
+    assert len(errs) > 20
+    assert err < 0.01, err
+
+
+@pytest.mark.parametrize("tyre_model", ["stretched_string", "modified_string", "contact_mass"])
+@pytest.mark.parametrize("surface", ["wet", "snow"])
+def test_ecu_speed_estimate_holds_when_all_wheels_slip(tyre_model, surface):
+    """With all four wheels held at a braking slip, the fastest-wheel reference speed (obs 17)
+    reads low by about the slip; the fused estimate (obs 22) stays within 2 % of the true speed
+    above 5 m/s, and its slip estimates within 0.01 of the true slips."""
+    env = AbsBrakingEnv(action_mode="slip_target", tyre_model=tyre_model, surface=surface)
+    target = {"wet": 0.05, "snow": 0.03}[surface]
+    rows = _episode(env, np.full(4, 2.0 * target / 0.25 - 1.0, np.float32))
+    e_hat, e_ref, e_slip = [], [], []
+    for obs, _, _, x in rows[20:]:
+        v = np.hypot(x[S.S_U], x[S.S_V])
+        if v < 5.0:
+            break
+        e_hat.append(abs(obs[ob.O_VHAT] / ob.S_SPEED / v - 1.0))
+        e_ref.append(abs(obs[ob.O_VEST] / ob.S_SPEED / v - 1.0))
+        e_slip.append(np.abs(obs[ob.O_KHAT : ob.O_KHAT + 4] - x[S.O_KAPPA : S.O_KAPPA + 4]))
+    assert max(e_hat) < 0.02, max(e_hat)
+    assert np.mean(e_slip) < 0.01
+    assert np.mean(e_ref) > 0.5 * target  # the old reference cannot see the common slip
+    assert rows[-1][2]["stopped"]
+
+
+@pytest.mark.parametrize("mode", ["slip_target", "pressure_rate"])
+def test_shaping_terms_sum_and_telescope(mode):
+    """Terms in info sum to the reward; distance terms sum to -distance/ideal; with gamma = 1
+    the shaping terms telescope to w (Phi = -1 at brake application, 0 at rest)."""
+    w = 0.7
+    env = AbsBrakingEnv(action_mode=mode, shaping=w, shaping_gamma=1.0, **FAST)
+    a = np.full(4, -0.3 if mode == "slip_target" else 0.5, np.float32)
+    rows = _episode(env, a)
+    dist = shape = 0.0
+    for _, r, info, _ in rows:
+        terms = [info[f"reward_{n}"] for n in K.TERM_NAMES]
+        assert r == pytest.approx(sum(terms), abs=1e-12)
+        dist += info["reward_distance"]
+        shape += info["reward_shaping"]
+    final = rows[-1][2]
+    assert final["stopped"]
+    assert dist == pytest.approx(-final["braking_distance_m"] / final["ideal_distance_m"], rel=1e-9)
+    assert shape == pytest.approx(w, abs=1e-9)
+    # gamma < 1: F = gamma Phi(s') - Phi(s) per step
+    env = AbsBrakingEnv(action_mode=mode, shaping=1.0, shaping_gamma=0.9, **FAST)
+    env.reset(seed=0)
+    phi0 = K.potential(env.core.batch.X[0], env.core.batch.RS[0], env.core.E[0])
+    assert phi0 == pytest.approx(-1.0, rel=1e-12)
+    _, _, _, _, info = env.step(a)
+    phi1 = K.potential(env.core.batch.X[0], env.core.batch.RS[0], env.core.E[0])
+    assert info["reward_shaping"] == pytest.approx(0.9 * phi1 - phi0, abs=1e-12)
+
+
+def test_default_env_has_no_shaping():
+    rows = _episode(AbsBrakingEnv(**FAST), np.ones(4, np.float32), max_steps=50)
+    assert all(info["reward_shaping"] == 0.0 for _, _, info, _ in rows)
