@@ -100,7 +100,8 @@ def relaxation_lengths(params: TyreParams, fz, gamma=0.0):
 
     Eqs (9)-(10) (PTX3 exponent with the PAC2002 / MFeval sign, see
     :func:`abs_gym.physics.magic_formula.mf_relaxation_lengths`) for files with PTX/PTY; MF 6.1
-    files: slip stiffness / carcass stiffness (eqs 15, 18). Always > 0 (held at FZMIN below it).
+    files: slip stiffness / carcass stiffness (eqs 15, 18) with the load- and pressure-dependent
+    carcass stiffness of :func:`carcass_stiffness`. Always > 0 (held at FZMIN below it).
     """
     p = _packed(params)
     fz, gamma = _arrays(fz=fz, gamma=gamma)
@@ -134,7 +135,25 @@ def effective_radius(params: TyreParams, fz):
     return _stiffnesses(params, fz, 0.0)[2]
 
 
-def carcass_stiffness(params: TyreParams) -> tuple[float, float]:
-    """Carcass stiffnesses ``(cx, cy)`` [N/m] (LONGITUDINAL_STIFFNESS, LATERAL_STIFFNESS)."""
-    cx, cy = mf_carcass_stiffness(_packed(params))
-    return float(cx), float(cy)
+@njit(cache=True)
+def _carcass_loop(p, fz, cx, cy):
+    for i in range(fz.size):
+        cx[i], cy[i] = mf_carcass_stiffness(p, fz[i])
+
+
+def carcass_stiffness(params: TyreParams, fz=None):
+    """Carcass stiffnesses ``(cx, cy)`` [N/m] at load ``fz`` [N] (default FNOMIN: floats).
+
+    LONGITUDINAL_STIFFNESS, LATERAL_STIFFNESS; MF 6.1 files with their load and pressure terms
+    (PCFX1..3, PCFY1..3, see :func:`abs_gym.physics.magic_formula.mf_carcass_stiffness`), which
+    set the MF 6.1 relaxation lengths sigma = Kxk/Cx, |Kya|/Cy. An array ``fz`` gives arrays.
+    """
+    p = _packed(params)
+    if fz is None:
+        cx, cy = mf_carcass_stiffness(p, params.fnomin)
+        return float(cx), float(cy)
+    (fz,) = _arrays(fz=fz)
+    shape = fz.shape
+    cx, cy = np.empty(fz.size), np.empty(fz.size)
+    _carcass_loop(p, fz.reshape(-1), cx, cy)
+    return cx.reshape(shape), cy.reshape(shape)

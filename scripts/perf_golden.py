@@ -28,7 +28,7 @@ from abs_gym.params.transient import default_transient
 from abs_gym.params.tyre import default_tyre
 from abs_gym.physics import magic_formula as mf
 from abs_gym.physics import transient as tr
-from abs_gym.physics.tyre_layout import I_FORMAT, I_HAS_PT
+from abs_gym.physics.tyre_layout import I_FNOMIN, I_FORMAT, I_HAS_PT
 
 N_TYRE = 2000
 N_MF = 20000
@@ -164,7 +164,11 @@ def _record_mf(out, ps, q):
             )
         peak = np.array([mf.mf_peak_friction(p, f, 1.0, 0.8) for f in (0.0, 800.0, 4000.0, 9000.0)])
         const = np.array(
-            [*mf.mf_carcass_stiffness(p), mf.mf_vertical_stiffness(p), mf.mf_unloaded_radius(p)]
+            [
+                *mf.mf_carcass_stiffness(p, p[I_FNOMIN]),
+                mf.mf_vertical_stiffness(p),
+                mf.mf_unloaded_radius(p),
+            ]
         )
         out[f"mf/{pname}/forces"] = forces
         out[f"mf/{pname}/misc"] = misc

@@ -37,6 +37,8 @@ exceptions of :data:`SPECIAL_DEFAULTS`:
   default; 0 would make the cornering stiffness vanish);
 * ``LONGITUDINAL_STIFFNESS = 3e5``, ``LATERAL_STIFFNESS = 1e5`` N/m: MFeval's defaults (the ``Cx``,
   ``Cy`` columns of the reference data), used for MF 6.1 relaxation lengths and the contact mass;
+  their MF 6.1 load and pressure terms PCFX1..3, PCFY1..3 ([STRUCTURAL]) default to the neutral 0
+  (see ``mf_carcass_stiffness``);
 * ``INFLPRES``/``NOMPRES``: a missing one equals the other (dpi = 0, the nominal pressure);
 * validity ranges (KPUMIN/MAX, ALPMIN/MAX, CAMMIN/MAX, FZMIN/MAX, PRESMIN/MAX) default to 0 = "no
   limit" (a range is applied only when its max > its min).

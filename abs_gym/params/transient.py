@@ -8,9 +8,12 @@ constants).
 Fields (SI):
 
 * ``m_c`` [kg]: contact-patch mass of the contact mass model, eqs (24)-(25).
-* ``k_cx``, ``k_cy`` [N/m]: carcass stiffnesses; ``None`` -> the tyre file's
-  LONGITUDINAL_STIFFNESS / LATERAL_STIFFNESS via ``mf_carcass_stiffness`` where the file gives
-  them, else Kxk/sigma_kappa and |Kya|/sigma_alpha at FNOMIN (eqs 15, 18; see ``carcass``).
+* ``k_cx``, ``k_cy`` [N/m]: carcass stiffnesses; ``None`` -> from the tyre file (see
+  ``carcass``): MF 6.1 files: the load- and pressure-dependent carcass stiffness Cx(Fz), Cy(Fz)
+  of ``mf_carcass_stiffness`` (PCFX*/PCFY*), evaluated at the current load, the same carcass as
+  the string models' relaxation lengths sigma = Kxk/Cx, |Kya|/Cy at every load; PAC2002 / MF 5.2:
+  the file's LONGITUDINAL_STIFFNESS / LATERAL_STIFFNESS where it gives them, else Kxk/sigma_kappa
+  and |Kya|/sigma_alpha at FNOMIN (eqs 15, 18), constant.
 * ``c_cx``, ``c_cy`` [N s/m]: carcass damping coefficients of eqs (24), (25), (34), (35)
   (the paper calls them "damping ratios" but uses them as coefficients); ``None`` ->
   ``damp_residual * k_c`` (stiffness-proportional damping, as MF-Swift's DAMP_RESIDUAL).
@@ -110,12 +113,18 @@ class TransientParams:
     def carcass(self, tyre_params: TyreParams) -> tuple[float, float, float, float]:
         """Resolved (k_cx, k_cy, c_cx, c_cy) for this tyre [N/m, N/m, N s/m, N s/m].
 
-        ``k_c* = None``: the file's LONGITUDINAL_STIFFNESS / LATERAL_STIFFNESS
-        (``mf_carcass_stiffness``) when the file gives it; otherwise (e.g. the PAC2002 sample,
-        whose reader default would be MFeval's 3e5 / 1e5 N/m) the carcass stiffness implied by
-        the file's relaxation lengths at the nominal load, eqs (15), (18) inverted:
+        ``k_c* = None``: MF 6.1 files: ``mf_carcass_stiffness`` at FNOMIN (the file's
+        LONGITUDINAL_STIFFNESS / LATERAL_STIFFNESS, or MFeval's 3e5 / 1e5 N/m, with the pressure
+        term PCFX3 / PCFY3 and the load terms at FNOMIN); the kernel then follows the load terms
+        PCFX1, PCFX2 / PCFY1, PCFY2 at the current load (``q[Q_K_LOAD]``, see
+        :func:`abs_gym.physics.transient._carcass`), and a default damping (``c_c* = None``)
+        scales with it. PAC2002 / MF 5.2 files: the file's LONGITUDINAL_STIFFNESS /
+        LATERAL_STIFFNESS when it gives them; otherwise (e.g. the PAC2002 sample, whose reader
+        default would be MFeval's 3e5 / 1e5 N/m) the carcass stiffness implied by the file's
+        relaxation lengths at the nominal load, eqs (15), (18) inverted:
         ``k_cx = Kxk(Fz0)/sigma_kappa(Fz0)``, ``k_cy = |Kya(Fz0)|/sigma_alpha(Fz0)``, so that the
-        contact mass model has the stretched string's low-frequency lag at Fz0.
+        contact mass model has the stretched string's low-frequency lag at Fz0. The values
+        returned are those at FNOMIN.
         """
         from abs_gym.physics.magic_formula import (
             mf_carcass_stiffness,
@@ -128,16 +137,17 @@ class TransientParams:
         given = getattr(tyre_params, "given", frozenset())
         kx, ky = self.k_cx, self.k_cy
         if kx is None or ky is None:
-            fx, fy = mf_carcass_stiffness(p)
             fz0 = float(tyre_params.fnomin)
+            fx, fy = mf_carcass_stiffness(p, fz0)
             sk, sa = mf_relaxation_lengths(p, fz0, 0.0)
+            mf61 = tyre_params.is_mf61
             if kx is None:
                 kx = float(fx)
-                if "LONGITUDINAL_STIFFNESS" not in given:
+                if not mf61 and "LONGITUDINAL_STIFFNESS" not in given:
                     kx = abs(float(mf_slip_stiffness(p, fz0))) / float(sk)
             if ky is None:
                 ky = float(fy)
-                if "LATERAL_STIFFNESS" not in given:
+                if not mf61 and "LATERAL_STIFFNESS" not in given:
                     ky = abs(float(mf_cornering_stiffness(p, fz0, 0.0))) / float(sa)
         if not (math.isfinite(kx) and kx > 0 and math.isfinite(ky) and ky > 0):
             raise ConfigError(
@@ -166,6 +176,10 @@ class TransientParams:
         q[tr.Q_V_LOW] = self.v_low
         q[tr.Q_DAMP_VLOW] = self.damp_vlow
         q[tr.Q_SIGMA_STAR] = float(SIGMA_STAR_MODES.index(self.sigma_star))
+        # MF 6.1 carcass at the current load (only when both stiffnesses come from the file)
+        load = tyre_params.is_mf61 and self.k_cx is None and self.k_cy is None
+        q[tr.Q_K_LOAD] = 1.0 if load else 0.0
+        q[tr.Q_C_LOAD] = 1.0 if load and self.c_cx is None and self.c_cy is None else 0.0
         return q
 
 

@@ -157,12 +157,14 @@ class TyreParams:
 
     @property
     def longitudinal_stiffness(self) -> float:
-        """Carcass LONGITUDINAL_STIFFNESS [N/m] (MFeval's 3e5 when the file has none)."""
+        """Carcass LONGITUDINAL_STIFFNESS [N/m] as written (MFeval's 3e5 when the file has none;
+        MF 6.1 load and pressure terms: ``abs_gym.tyre.carcass_stiffness``)."""
         return self.coefficients["LONGITUDINAL_STIFFNESS"]
 
     @property
     def lateral_stiffness(self) -> float:
-        """Carcass LATERAL_STIFFNESS [N/m] (MFeval's 1e5 when the file has none)."""
+        """Carcass LATERAL_STIFFNESS [N/m] as written (MFeval's 1e5 when the file has none;
+        MF 6.1 load and pressure terms: ``abs_gym.tyre.carcass_stiffness``)."""
         return self.coefficients["LATERAL_STIFFNESS"]
 
     @property

@@ -85,6 +85,12 @@ from abs_gym.physics.tyre_layout import (
     I_LVYKA,
     I_LXAL,
     I_LYKA,
+    I_PCFX1,
+    I_PCFX2,
+    I_PCFX3,
+    I_PCFY1,
+    I_PCFY2,
+    I_PCFY3,
     I_PCX1,
     I_PCY1,
     I_PDX1,
@@ -725,13 +731,55 @@ def mf_cornering_stiffness(p, fz, gamma):
 
 
 @njit(cache=True)
-def mf_carcass_stiffness(p):
-    """Carcass stiffnesses (cx, cy) [N/m]: LONGITUDINAL_STIFFNESS, LATERAL_STIFFNESS of the file.
+def _relaxation_load(p, fz):
+    """fz limited to [FZMIN, FZMAX] for the relaxation lengths and carcass stiffnesses (FZMIN, or
+    1 % of FNOMIN when the file has no FZMIN, also for fz <= 0; FZMAX, or _FZ_CAP FNOMIN)."""
+    fzmin = p[I_FZMIN]
+    if not fzmin > 0.0:
+        fzmin = 0.01 * p[I_FNOMIN]
+    if not fz > fzmin:
+        fz = fzmin
+    fzmax = p[I_FZMAX]
+    if not fzmax > fzmin:
+        fzmax = _FZ_CAP * p[I_FNOMIN]
+    if fz > fzmax:
+        fz = fzmax
+    return fz
 
-    When the file lacks them the reader fills MFeval's defaults (3e5, 1e5 N/m), which are the
-    ``Cx``/``Cy`` columns of the reference data.
+
+@njit(cache=True)
+def _carcass(p, fz, dfz):
+    """(Cx, Cy) [N/m] at the limited load ``fz`` with dfz = (fz - Fz0')/Fz0' (see
+    :func:`mf_carcass_stiffness`)."""
+    cx = p[I_LONGITUDINAL_STIFFNESS]
+    cy = p[I_LATERAL_STIFFNESS]
+    if p[I_FORMAT] > 0.5:
+        dpi = p[I_DPI]
+        cx *= (1.0 + p[I_PCFX1] * dfz + p[I_PCFX2] * dfz * dfz) * (1.0 + p[I_PCFX3] * dpi)
+        cy *= (1.0 + p[I_PCFY1] * dfz + p[I_PCFY2] * dfz * dfz) * (1.0 + p[I_PCFY3] * dpi)
+    return cx, cy
+
+
+@njit(cache=True)
+def mf_carcass_stiffness(p, fz):
+    """Carcass stiffnesses (cx, cy) [N/m] at load ``fz``.
+
+    MF 6.1 files (Besselink, Schmeitz & Pacejka 2010, "An improved Magic Formula/Swift tyre model
+    that can handle inflation pressure changes", eqs 17-18; as MFeval computes them)::
+
+        Cx = LONGITUDINAL_STIFFNESS (1 + PCFX1 dfz + PCFX2 dfz^2) (1 + PCFX3 dpi)
+        Cy = LATERAL_STIFFNESS      (1 + PCFY1 dfz + PCFY2 dfz^2) (1 + PCFY3 dpi)
+
+    with dfz = (Fz - Fz0')/Fz0', Fz0' = FNOMIN LFZO (the dfz of the force equations) and
+    dpi = (INFLPRES - NOMPRES)/NOMPRES. PCF* default to 0 (stiffness independent of load and
+    pressure). PAC2002 / MF 5.2 files have no such terms: the file's values at every load.
+    ``fz`` is limited as in :func:`mf_relaxation_lengths`. When the file lacks the stiffnesses
+    the reader fills MFeval's defaults (3e5, 1e5 N/m), which are the ``Cx``/``Cy`` columns of
+    the reference data.
     """
-    return p[I_LONGITUDINAL_STIFFNESS], p[I_LATERAL_STIFFNESS]
+    fz = _relaxation_load(p, fz)
+    fz0p = p[I_FZ0P]
+    return _carcass(p, fz, (fz - fz0p) / fz0p)
 
 
 @njit(cache=True)
@@ -744,23 +792,19 @@ def mf_relaxation_lengths(p, fz, gamma):
         sigma_alpha = PTY1 sin(2 atan(Fz / (PTY2 Fz0 LFZO))) (1 - PKY3 |gamma|) R0 LFZO LSGAL
 
     Deviation: the paper's eq (9) prints exp(+PTX3 dfz); the PAC2002 documentation and MFeval
-    (the reference data) use exp(-PTX3 dfz), which we follow. Here Fz0 = FNOMIN.
-    MF 6.1 files (no PTX/PTY): sigma_kappa = Kxk / Cx, sigma_alpha = |Kya| / Cy (eqs 15, 18).
+    (the reference data) use exp(-PTX3 dfz), which we follow. Here Fz0 = FNOMIN. On the default
+    tyre (FNOMIN 4850 N, PTX3 0.56626) that makes sigma_kappa exp(-2 PTX3 dfz) = 1.37-1.95 times
+    the printed form's at 3500-2000 N (1.0 at FNOMIN, 0.61 at 7000 N).
+    MF 6.1 files (no PTX/PTY): sigma_kappa = |Kxk / Cx|, sigma_alpha = |Kya / Cy| (eqs 15, 18)
+    with the load- and pressure-dependent carcass stiffnesses of :func:`mf_carcass_stiffness`
+    (Besselink et al. 2010, eq 19). Camber enters sigma_alpha through (1 - PKY3 |gamma|) and
+    Kya; the vehicle always passes gamma = 0 (no kinematic camber), the rig any gamma.
 
     The lengths are evaluated at fz limited to [FZMIN, FZMAX] (FZMIN, or 1 % of FNOMIN when the
     file has no FZMIN, also for fz <= 0), so they stay positive for every load: the transient
     models divide by them.
     """
-    fzmin = p[I_FZMIN]
-    if not fzmin > 0.0:
-        fzmin = 0.01 * p[I_FNOMIN]
-    if not fz > fzmin:
-        fz = fzmin
-    fzmax = p[I_FZMAX]
-    if not fzmax > fzmin:
-        fzmax = _FZ_CAP * p[I_FNOMIN]
-    if fz > fzmax:
-        fz = fzmax
+    fz = _relaxation_load(p, fz)
     gamma = _clip(gamma, p[I_CAMMIN], p[I_CAMMAX])
     fz0p = p[I_FZ0P]
     dfz = (fz - fz0p) / fz0p
@@ -787,8 +831,8 @@ def mf_relaxation_lengths(p, fz, gamma):
         )
         return sk, sa
     # eqs (15), (18): sigma = slip stiffness / carcass stiffness
-    cx, cy = mf_carcass_stiffness(p)
-    return _kxk(p, fz, dfz) / _safe(cx), abs(_kya(p, fz, gamma)) / _safe(cy)
+    cx, cy = _carcass(p, fz, dfz)
+    return abs(_kxk(p, fz, dfz) / _safe(cx)), abs(_kya(p, fz, gamma) / _safe(cy))
 
 
 @njit(cache=True)

@@ -10,14 +10,21 @@ Conventions (docs/architecture.md): ISO-W wheel axes (x forward, y left, z up). 
 ``vw`` are the wheel-centre velocities along wheel x and ISO-W y, ``vsx = uw - re*omega`` (eq 30),
 ``vsy = vw`` (eq 31), ``fz >= 0``. Kinematic slips kappa = -vsx/|uw| (eq 32, negative when
 braking) and tan(alpha) = vsy/|uw| (eq 33, positive alpha gives negative Fy). The paper writes the
-right-hand sides of eqs (13), (16) and (27) with the opposite sign to eqs (7), (8), (32), (33) (and
-eq (27) with |V_w| instead of |U_w|); here every relaxation equation is written so that in steady
-state the transient slip equals the kinematic slip of eqs (32)-(33):
+right-hand sides of the lateral eqs (13) (|U_w| alpha = -V_sy) and (27) (-V_sy*, and |V_w| instead
+of |U_w|) with the opposite sign to eqs (7) and (33); the longitudinal eqs (8), (16) (|U_w| kappa =
+-V_sx) and (26) (-V_sx*) agree with eq (32) and are used as printed. Here every relaxation
+equation is written so that in steady state the transient slip equals the kinematic slip of eqs
+(32)-(33):
 
-    sigma_kappa du1/dt + |U| u1 = -sigma_kappa V_sx        eq (8)  (and (16) with sigma*)
-    sigma_alpha dv1/dt + |U| v1 = +sigma_alpha V_sy        eq (7)  (and (13) with sigma*)
-    sigma_c dkappa'/dt + |U| kappa' = -V_sx*                eq (26)
-    sigma_c d(tan alpha')/dt + |U| tan alpha' = +V_sy*      eq (27), |U_w| as in (26)
+    sigma_kappa du1/dt + |U| u1 = -sigma_kappa V_sx        eq (8)  (and (16) with sigma*, as printed)
+    sigma_alpha dv1/dt + |U| v1 = +sigma_alpha V_sy        eq (7)  (and (13) with sigma*, sign of (7))
+    sigma_c dkappa'/dt + |U| kappa' = -V_sx*                eq (26), as printed
+    sigma_c d(tan alpha')/dt + |U| tan alpha' = +V_sy*      eq (27), sign of (33), |U_w| as in (26)
+
+Camber: the models take a camber ``gamma`` (eq (10)'s (1 - PKY3 |gamma|) in sigma_alpha, the
+Magic Formula's camber terms in eq (22)), but the vehicle (``abs_gym.physics.integrate``) always
+passes gamma = 0 -- no kinematic camber is modelled -- so those camber terms never act in a
+simulation; only the single-wheel rig (``run_rig(..., gamma=...)``) exercises them.
 
 The factor sign(U_w) of eq (11) is omitted: with eq (8) as written, u1/sigma_kappa already equals
 kappa of eq (32) in steady state for either direction of travel; the factor would reverse the slip
@@ -53,8 +60,9 @@ which makes kappa'(u1) explicit and monotone increasing (for a force curve below
 tangent), hence unique and well posed; in steady state kappa' = kappa exactly, so the force is the
 steady-state MF force, and sigma* shrinks as the force saturates (large slip or low friction).
 sigma_kappa0, sigma_alpha0 are the load-dependent relaxation lengths of eqs (9)-(10)
-(``mf_relaxation_lengths``; for MF 6.1 files those are eqs (15), (18)), C_Fkappa = Kxk and
-C_Falpha = |Kya| at the current load.
+(``mf_relaxation_lengths``, eq (9) with exp(-PTX3 dfz) as in PAC2002, see there; for MF 6.1 files
+eqs (15), (18) with the load- and pressure-dependent carcass stiffness Cx(Fz), Cy(Fz) of
+``mf_carcass_stiffness``), C_Fkappa = Kxk and C_Falpha = |Kya| at the current load.
 
 Two alternatives (``TransientParams.sigma_star``, ``q[Q_SIGMA_STAR]``): ``"implicit"`` (1), the
 exact fixed point sigma*(kappa') kappa' = u1 with the force at kappa' itself (safeguarded Newton,
@@ -64,7 +72,9 @@ and its steady-state force (slips limited to +-KIN_SLIP_MAX so that they exist a
 which eq (16) is linear in u1 for given inputs and is stepped exactly like the stretched string.
 
 Contact mass: eqs (24)-(29) as the paper writes them, m_c dV_s*/dt = F(kappa', alpha') - c du/dt
-- k u with du/dt = V_sx* - V_sx: the contact mass is tread material in contact, whose ground
+- k u with du/dt = V_sx* - V_sx (k, c from ``q``; for an MF 6.1 file whose carcass comes from the
+file, ``q[Q_K_LOAD]``, k = Cx(Fz), Cy(Fz) at the current load, the carcass of the strings'
+relaxation lengths, and c in proportion when it is the default damp_residual k): the contact mass is tread material in contact, whose ground
 velocity is its slip velocity V_s*. The rim force (34)-(35) includes the carcass damper, so an
 idealised step of the wheel's slip velocity (impossible with a real wheel inertia) gives a force
 jump c dV_sx and a short overshoot that may exceed the friction limit; with a wheel it does not. sigma_c defaults to the half contact length a(Fz) of the MF 6.1 contact
@@ -124,6 +134,7 @@ from numba import njit
 
 from abs_gym.physics.magic_formula import (
     mf_alpha_terms,
+    mf_carcass_stiffness,
     mf_cornering_stiffness,
     mf_forces,
     mf_forces_at,
@@ -184,12 +195,15 @@ Q_EPS_F = 8  # eps_F of eqs (14), (17) [-]
 Q_V_LOW = 9  # speed below which the string models' low-speed damping fades in [m/s]
 Q_DAMP_VLOW = 10  # low-speed carcass damping of the string models / carcass stiffness [s]
 Q_SIGMA_STAR = 11  # modified string sigma*: 0 at u1/sigma0, 1 exact fixed point, 2 kinematic slip
-Q_N = 12
+Q_K_LOAD = 12  # 1: k_cx, k_cy are the MF 6.1 file's carcass stiffnesses at the current load, else q
+Q_C_LOAD = 13  # 1 (with Q_K_LOAD): c_cx, c_cy scale with them (damp_residual * k), else constant
+Q_N = 14
 
 # ---- numerical constants -----------------------------------------------------------------------
 SIGMA_MIN = 1.0e-3  # floor of the string relaxation lengths [m]
 SIGMA_C_MIN = 2.0e-3  # floor of the contact relaxation length [m]
 TAU_AIR = 0.01  # relaxation time of the states of a lifted wheel (fz <= 0) [s]
+CARCASS_MIN = 0.01  # floor of a load-dependent carcass stiffness, fraction of its FNOMIN value
 STIFF_MIN = 1.0  # floor of slip/cornering stiffness used as divisors [N]
 _FD_REL = 1.0e-6  # finite-difference step for Magic Formula partials [-]
 _ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
@@ -223,6 +237,28 @@ def _sigma_c(p, q, fz):
     if s <= 0.0:
         s = contact_half_length(p, q, fz)
     return max(s, SIGMA_C_MIN)
+
+
+@njit(cache=True)
+def _carcass(p, q, fz):
+    """Contact mass carcass (k_cx, k_cy, c_cx, c_cy) at load ``fz``: the values of ``q``, or with
+    ``q[Q_K_LOAD]`` the MF 6.1 file's load-dependent stiffnesses (``mf_carcass_stiffness``,
+    floored at CARCASS_MIN times their FNOMIN values ``q[Q_K_C*]``) and, with ``q[Q_C_LOAD]``,
+    damping in the same proportion."""
+    kx = q[Q_K_CX]
+    ky = q[Q_K_CY]
+    cx = q[Q_C_CX]
+    cy = q[Q_C_CY]
+    if q[Q_K_LOAD] > 0.5:
+        fx, fy = mf_carcass_stiffness(p, fz)
+        rx = max(fx / kx, CARCASS_MIN)
+        ry = max(fy / ky, CARCASS_MIN)
+        kx *= rx
+        ky *= ry
+        if q[Q_C_LOAD] > 0.5:
+            cx *= rx
+            cy *= ry
+    return kx, ky, cx, cy
 
 
 @njit(cache=True)
@@ -463,12 +499,13 @@ def _string_forces(kt, ta, du1, dv1, auw, sk, sa, w, f0x, f0y, m0z, p, q, ld):
 
 
 @njit(cache=True, inline="always")
-def _contact_mass_rhs(y, vsx, vsy, auw, sc, q, fxc, fyc, ds):
-    """ds/dt of eqs (24)-(29) at state ``y`` with contact forces (fxc, fyc); returns (fxa, fya)."""
+def _contact_mass_rhs(y, vsx, vsy, auw, sc, q, kc, fxc, fyc, ds):
+    """ds/dt of eqs (24)-(29) at state ``y`` with contact forces (fxc, fyc) and the carcass
+    ``kc`` = (k_cx, k_cy, c_cx, c_cy) of ``_carcass``; returns (fxa, fya)."""
     du = y[S_VSX_C] - vsx  # eq (28)
     dv = y[S_VSY_C] - vsy  # eq (29)
-    fxa = q[Q_C_CX] * du + q[Q_K_CX] * y[S_U]  # eq (34)
-    fya = q[Q_C_CY] * dv + q[Q_K_CY] * y[S_V]  # eq (35)
+    fxa = kc[2] * du + kc[0] * y[S_U]  # eq (34)
+    fya = kc[3] * dv + kc[1] * y[S_V]  # eq (35)
     ds[S_U] = du
     ds[S_V] = dv
     ds[S_VSX_C] = (fxc - fxa) / q[Q_M_C]  # eq (24)
@@ -527,7 +564,7 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
         fxc -= w * f0x
         fyc -= w * f0y
         mz -= w * m0z
-    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, fxc, fyc, ds)
+    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, _carcass(p, q, fz), fxc, fyc, ds)
     return fxa, fya, mz, kt, at
 
 
@@ -625,21 +662,22 @@ def _contact_mass_mf(p, ld, kt, ta):
 
 
 @njit(cache=True, inline="always")
-def _contact_mass_jacobian(auw, sc, fx0, fy0, fx1, fy1, hk, fx2, fy2, ha, q, jac):
+def _contact_mass_jacobian(auw, sc, fx0, fy0, fx1, fy1, hk, fx2, fy2, ha, q, kc, jac):
     """Jacobian of eqs (24)-(29) w.r.t. the state (inputs frozen); MF partials by differences
-    (``_contact_mass_mf``: MF at the state, without the low-speed fade, and its neighbours)."""
+    (``_contact_mass_mf``: MF at the state, without the low-speed fade, and its neighbours);
+    ``kc`` = (k_cx, k_cy, c_cx, c_cy) of ``_carcass``."""
     m = q[Q_M_C]
     for i in range(N_TYRE_STATE):
         for j in range(N_TYRE_STATE):
             jac[i, j] = 0.0
     jac[S_U, S_VSX_C] = 1.0
     jac[S_V, S_VSY_C] = 1.0
-    jac[S_VSX_C, S_U] = -q[Q_K_CX] / m
-    jac[S_VSX_C, S_VSX_C] = -q[Q_C_CX] / m
+    jac[S_VSX_C, S_U] = -kc[0] / m
+    jac[S_VSX_C, S_VSX_C] = -kc[2] / m
     jac[S_VSX_C, S_KAPPA_C] = (fx1 - fx0) / hk / m
     jac[S_VSX_C, S_ALPHA_C] = (fx2 - fx0) / ha / m
-    jac[S_VSY_C, S_V] = -q[Q_K_CY] / m
-    jac[S_VSY_C, S_VSY_C] = -q[Q_C_CY] / m
+    jac[S_VSY_C, S_V] = -kc[1] / m
+    jac[S_VSY_C, S_VSY_C] = -kc[3] / m
     jac[S_VSY_C, S_KAPPA_C] = (fy1 - fy0) / hk / m
     jac[S_VSY_C, S_ALPHA_C] = (fy2 - fy0) / ha / m
     jac[S_KAPPA_C, S_VSX_C] = -1.0 / sc
@@ -661,6 +699,7 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     auw = abs(uw)
     vsy = vw  # eq (31)
     sc = _sigma_c(p, q, fz)
+    kc = _carcass(p, q, fz)
     buf = np.empty(n * n + 4 * n)  # one scratch allocation: matrix, pivots, k1, y1, k2
     a = buf[: n * n].reshape((n, n))
     piv = buf[n * n : n * n + n]
@@ -668,7 +707,7 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     y1 = buf[n * n + 2 * n : n * n + 3 * n]
     k2 = buf[n * n + 3 * n :]
     fx0, fy0, fx1, fy1, hk, fx2, fy2, ha = _contact_mass_mf(p, ld, s[S_KAPPA_C], s[S_ALPHA_C])
-    _contact_mass_jacobian(auw, sc, fx0, fy0, fx1, fy1, hk, fx2, fy2, ha, q, a)
+    _contact_mass_jacobian(auw, sc, fx0, fy0, fx1, fy1, hk, fx2, fy2, ha, q, kc, a)
     for i in range(n):
         for j in range(n):
             a[i, j] = -g * dt * a[i, j]
@@ -679,7 +718,7 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     if w > 0.0:  # zero-slip offsets faded out, see _mf
         fxc -= w * f0x
         fyc -= w * f0y
-    _contact_mass_rhs(s, vsx, vsy, auw, sc, q, fxc, fyc, k1)
+    _contact_mass_rhs(s, vsx, vsy, auw, sc, q, kc, fxc, fyc, k1)
     _lu6_solve(a, piv, k1)
     for i in range(n):
         y1[i] = s[i] + dt * k1[i]
@@ -687,15 +726,15 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     if w > 0.0:
         fxc -= w * f0x
         fyc -= w * f0y
-    _contact_mass_rhs(y1, vsx, vsy, auw, sc, q, fxc, fyc, k2)
+    _contact_mass_rhs(y1, vsx, vsy, auw, sc, q, kc, fxc, fyc, k2)
     for i in range(n):
         k2[i] -= 2.0 * k1[i]
     _lu6_solve(a, piv, k2)
     for i in range(n):
         s[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
     # rim forces at the new state, eqs (34)-(35); Mz the MF moment at the transient slip
-    fxa = q[Q_C_CX] * (s[S_VSX_C] - vsx) + q[Q_K_CX] * s[S_U]
-    fya = q[Q_C_CY] * (s[S_VSY_C] - vsy) + q[Q_K_CY] * s[S_V]
+    fxa = kc[2] * (s[S_VSX_C] - vsx) + kc[0] * s[S_U]
+    fya = kc[3] * (s[S_VSY_C] - vsy) + kc[1] * s[S_V]
     _, _, mz = mf_forces_at(p, ld, s[S_KAPPA_C], math.atan(s[S_ALPHA_C]))
     if w > 0.0:
         mz -= w * m0z
@@ -842,8 +881,9 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
             fx, fy, _ = _mf(p, fz, kap, math.atan(tal), gamma, mu_x, mu_y, w)
             s[S_KAPPA_C] = kap
             s[S_ALPHA_C] = tal
-            s[S_U] = fx / q[Q_K_CX]
-            s[S_V] = fy / q[Q_K_CY]
+            kc = _carcass(p, q, fz)
+            s[S_U] = fx / kc[0]
+            s[S_V] = fy / kc[1]
         return
     if auw <= 0.0:
         return

@@ -199,6 +199,14 @@ COEFFICIENTS: tuple[str, ...] = (
     "SSZ4",
     "PPZ1",
     "PPZ2",
+    # MF 6.1 carcass stiffness: load and pressure dependence of LONGITUDINAL_STIFFNESS,
+    # LATERAL_STIFFNESS (Besselink, Schmeitz & Pacejka 2010, eqs 17-18; neutral 0)
+    "PCFX1",
+    "PCFX2",
+    "PCFX3",
+    "PCFY1",
+    "PCFY2",
+    "PCFY3",
 )
 
 """Coefficient names in packed order (upper-case, as in `.tir` files)."""
@@ -387,15 +395,22 @@ I_SSZ3 = 173
 I_SSZ4 = 174
 I_PPZ1 = 175
 I_PPZ2 = 176
+# MF 6.1 carcass stiffness: load and pressure dependence
+I_PCFX1 = 177
+I_PCFX2 = 178
+I_PCFX3 = 179
+I_PCFY1 = 180
+I_PCFY2 = 181
+I_PCFY3 = 182
 
 # Flag and derived slots (set by TyreParams.pack(), not read from the file)
-I_FORMAT = 177  # format flag: 0.0 = PAC2002 / MF 5.2 equations, 1.0 = MF 6.1 equations
-I_HAS_PT = 178  # 1.0 if the file gives PTX1 and PTY1, PTY2 (eqs 9-10 used), else 0.0 (eqs 15, 18)
-I_FZ0P = 179  # derived: Fz0' = FNOMIN * LFZO [N]
-I_DPI = 180  # derived: dpi = (INFLPRES - NOMPRES) / NOMPRES (0 when NOMPRES is 0)
+I_FORMAT = 183  # format flag: 0.0 = PAC2002 / MF 5.2 equations, 1.0 = MF 6.1 equations
+I_HAS_PT = 184  # 1.0 if the file gives PTX1 and PTY1, PTY2 (eqs 9-10 used), else 0.0 (eqs 15, 18)
+I_FZ0P = 185  # derived: Fz0' = FNOMIN * LFZO [N]
+I_DPI = 186  # derived: dpi = (INFLPRES - NOMPRES) / NOMPRES (0 when NOMPRES is 0)
 
-N_COEFFICIENTS = 177
-N_PACKED = 181
+N_COEFFICIENTS = 183
+N_PACKED = 187
 
 FORMAT_CODES: dict[str, float] = {"PAC2002": 0.0, "MF52": 0.0, "MF61": 1.0}
 """Value of the FORMAT slot for each `TyreParams.format`."""

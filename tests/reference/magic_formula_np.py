@@ -260,13 +260,36 @@ def forces(tp, fz, kappa, alpha, gamma=0.0, mu_x=1.0, mu_y=1.0):
     return Fx * z, Fy * z, Mz * z
 
 
-def relaxation_lengths(tp, fz, gamma=0.0):
-    """(sigma_kappa, sigma_alpha): eqs (9)-(10) with exp(-PTX3 dfz), or Kxk/Cx, |Kya|/Cy."""
-    c = tp.coefficients
-    fz, gamma = np.broadcast_arrays(np.asarray(fz, float), np.asarray(gamma, float))
+def _relaxation_load(c, fz):
+    """The load of the relaxation lengths: FZMIN (1 % FNOMIN without one) .. FZMAX (10 FNOMIN)."""
     lo = c["FZMIN"] if c["FZMIN"] > 0 else 0.01 * c["FNOMIN"]
     Fz = np.maximum(fz, lo)
-    Fz = np.minimum(Fz, c["FZMAX"] if c["FZMAX"] > lo else 10.0 * c["FNOMIN"])
+    return np.minimum(Fz, c["FZMAX"] if c["FZMAX"] > lo else 10.0 * c["FNOMIN"])
+
+
+def carcass_stiffness(tp, fz):
+    """(Cx, Cy) [N/m]: MF 6.1 Cx0 (1 + PCFX1 dfz + PCFX2 dfz^2)(1 + PCFX3 dpi), same for y
+    (Besselink, Schmeitz & Pacejka 2010, eqs 17-18), dfz with Fz0' = FNOMIN LFZO, dpi =
+    (INFLPRES - NOMPRES)/NOMPRES; other formats: the file's values."""
+    c = tp.coefficients
+    Fz = _relaxation_load(c, np.asarray(fz, float))
+    cx0 = np.full_like(Fz, c["LONGITUDINAL_STIFFNESS"])
+    cy0 = np.full_like(Fz, c["LATERAL_STIFFNESS"])
+    if tp.format != "MF61":
+        return cx0, cy0
+    Fz0p = c["FNOMIN"] * c["LFZO"]
+    dfz = (Fz - Fz0p) / Fz0p
+    dpi = (c["INFLPRES"] - c["NOMPRES"]) / c["NOMPRES"] if c["NOMPRES"] > 0 else 0.0
+    cx = cx0 * (1 + c["PCFX1"] * dfz + c["PCFX2"] * dfz**2) * (1 + c["PCFX3"] * dpi)
+    cy = cy0 * (1 + c["PCFY1"] * dfz + c["PCFY2"] * dfz**2) * (1 + c["PCFY3"] * dpi)
+    return cx, cy
+
+
+def relaxation_lengths(tp, fz, gamma=0.0):
+    """(sigma_kappa, sigma_alpha): eqs (9)-(10) with exp(-PTX3 dfz), or |Kxk/Cx|, |Kya/Cy|."""
+    c = tp.coefficients
+    fz, gamma = np.broadcast_arrays(np.asarray(fz, float), np.asarray(gamma, float))
+    Fz = _relaxation_load(c, fz)
     g = _range(c, "CAMMIN", "CAMMAX", gamma)
     Fz0 = c["FNOMIN"]
     Fz0p = Fz0 * c["LFZO"]
@@ -286,7 +309,8 @@ def relaxation_lengths(tp, fz, gamma=0.0):
     # slip stiffness / carcass stiffness (eqs 15, 18): through forces() at the clamped load
     kxk = slip_stiffness_fd(tp, Fz)
     kya = cornering_stiffness_fd(tp, Fz, g)
-    return kxk / c["LONGITUDINAL_STIFFNESS"], np.abs(kya) / c["LATERAL_STIFFNESS"]
+    cx, cy = carcass_stiffness(tp, Fz)
+    return np.abs(kxk / cx), np.abs(kya / cy)
 
 
 def slip_stiffness_fd(tp, fz, h=1e-7):
