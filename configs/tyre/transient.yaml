@@ -17,7 +17,9 @@ m_c: 1.0
 # reader fills MFeval's 3e5 / 1e5 N/m); then the carcass stiffness implied by the file's own
 # relaxation lengths at FNOMIN is used, eqs (15), (18) inverted: k_cx = Kxk/sigma_kappa =
 # 1.33e5 N/m, k_cy = |Kya|/sigma_alpha = 1.43e5 N/m for the sample, so that the contact mass model
-# has the stretched string's low-frequency lag at the nominal load.
+# has the stretched string's low-frequency lag at the nominal load. MF 6.1 files: Cx(Fz), Cy(Fz)
+# of mf_carcass_stiffness (with PCFX*/PCFY* load and pressure terms) at the current load, the
+# carcass of their relaxation lengths sigma = Kxk/Cx, |Kya|/Cy (both k null; c null scales too).
 k_cx: null
 k_cy: null
 
