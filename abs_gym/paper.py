@@ -65,7 +65,11 @@ from pathlib import Path
 import numpy as np
 
 from abs_gym.errors import ConfigError
-from abs_gym.params.surface import FRICTION_SCALINGS, curve_scaled_tyre, load_surface
+from abs_gym.params.surface import (
+    DEFAULT_FRICTION_SCALING,
+    FRICTION_SCALINGS,
+    check_friction_scaling,
+)
 from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.scenarios import get_scenario, step_pressure
 from abs_gym.sim.simulator import DEFAULT_DT, Simulator, check_ecu_period
@@ -229,47 +233,31 @@ def _abs_params(abs_config):
 
 
 def study_simulators(
-    friction_scaling: str = "peak", ms_sigma_star: str = "explicit", dt: float = DEFAULT_DT
+    friction_scaling: str = DEFAULT_FRICTION_SCALING,
+    ms_sigma_star: str = "explicit",
+    dt: float = DEFAULT_DT,
 ) -> dict:
     """``{(surface, model): Simulator}`` of the study with the default car, brakes and
-    transient parameters: the tyre scaled per surface with ``"curve"`` or ``"curve_file_sigma"``
-    friction scaling (:func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static
-    wheel load; with ``"curve_file_sigma"`` the transient parameters carry the file tyre's carcass
-    stiffness and damping explicitly), the modified string's ``sigma_star`` and the physics step
-    ``dt`` [s]; settings equal to the defaults share one Simulator."""
+    transient parameters, the friction scaling ``friction_scaling``
+    (:data:`abs_gym.params.surface.FRICTION_SCALINGS`, applied per wheel inside the kernels), the
+    modified string's ``sigma_star`` and the physics step ``dt`` [s]; settings equal to the
+    defaults share one Simulator."""
     from abs_gym.params.transient import SIGMA_STAR_MODES
 
-    if friction_scaling not in FRICTION_SCALINGS:
-        raise ConfigError(
-            f"friction_scaling must be one of {', '.join(FRICTION_SCALINGS)}, "
-            f"got {friction_scaling!r}"
-        )
+    check_friction_scaling(friction_scaling)
     if ms_sigma_star not in SIGMA_STAR_MODES:
         raise ConfigError(
             f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, got {ms_sigma_star!r}"
         )
-    sim = Simulator(dt=dt)
-    base_tr = sim.transient
-    if friction_scaling == "curve_file_sigma":
-        # the contact mass keeps the file's carcass (the scaled tyre's C_F/sigma is mu times it)
-        kx, ky, cx, cy = base_tr.carcass(sim.tyre)
-        base_tr = dataclasses.replace(base_tr, k_cx=kx, k_cy=ky, c_cx=cx, c_cy=cy)
-    ms_tr = dataclasses.replace(base_tr, sigma_star=ms_sigma_star)
-    sims = {}
-    for su in SURFACES:
-        tyre = sim.tyre
-        if friction_scaling != "peak":
-            fz = float(np.mean(sim.vehicle.static_wheel_loads))
-            relax = "file" if friction_scaling == "curve_file_sigma" else "scaled"
-            tyre = curve_scaled_tyre(sim.tyre, load_surface(su), fz, relaxation=relax)
-        for mo in MODELS:
-            tr = ms_tr if mo == "modified_string" else base_tr
-            if tyre is sim.tyre and tr == sim.transient:
-                sims[su, mo] = sim
-            else:
-                sims[su, mo] = Simulator(vehicle=sim.vehicle, tyre=tyre, transient=tr,
-                                         brakes=sim.brakes, dt=dt)  # fmt: skip
-    return sims
+    sim = Simulator(dt=dt, friction_scaling=friction_scaling)
+    ms_tr = dataclasses.replace(sim.transient, sigma_star=ms_sigma_star)
+    ms_sim = sim
+    if ms_tr != sim.transient:
+        ms_sim = Simulator(vehicle=sim.vehicle, tyre=sim.tyre, transient=ms_tr, brakes=sim.brakes,
+                           dt=dt, friction_scaling=friction_scaling)  # fmt: skip
+    return {
+        (su, mo): ms_sim if mo == "modified_string" else sim for su in SURFACES for mo in MODELS
+    }
 
 
 def run_study(

@@ -212,7 +212,7 @@ def test_layout_constants():
     for i, n in enumerate(L.COEFFICIENTS):
         assert getattr(L, f"I_{n}") == i
     assert len(set(L.COEFFICIENTS)) == L.N_COEFFICIENTS
-    flags = [L.I_FORMAT, L.I_HAS_PT, L.I_FZ0P, L.I_DPI]
+    flags = [L.I_FORMAT, L.I_HAS_PT, L.I_FZ0P, L.I_DPI, L.I_SURF_KEXP, L.I_SURF_SIGMA]
     assert sorted(flags) == list(range(L.N_COEFFICIENTS, L.N_PACKED))
 
 

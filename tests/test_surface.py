@@ -198,6 +198,52 @@ def test_curve_scaling_option_is_validated():
     from abs_gym.paper import run_study
 
     with pytest.raises(
-        ConfigError, match=r"friction_scaling must be one of peak, curve, curve_file_sigma.*'shape'"
+        ConfigError, match=r"unknown friction_scaling 'shape'.*valid: curve, peak, curve_file_sigma"
     ):
         run_study(quick=True, progress=False, friction_scaling="shape")
+    from abs_gym.sim.simulator import Simulator
+
+    with pytest.raises(ConfigError, match=r"did you mean 'curve'"):
+        Simulator(friction_scaling="curv")
+
+
+@pytest.mark.parametrize("name", sorted(TABLE_1))
+@pytest.mark.parametrize("fz", [2400.0, 3500.0, 6000.0])
+def test_in_kernel_curve_scaling_equals_a_scaled_tyre_file(name, fz):
+    """The kernels' "curve" friction scaling (slip stiffnesses and relaxation lengths times the
+    wheel's multiplier) gives the forces and relaxation lengths of a tyre file whose LKX/LKY and
+    LSGKP/LSGAL carry the multiplier (NumPy reference on that file), i.e. F = m F_file; "peak"
+    leaves Kxk and the relaxation lengths as the file's; "curve_file_sigma" scales Kxk only."""
+    from abs_gym.params.surface import packed_for_scaling
+    from abs_gym.physics import magic_formula as mf
+    from abs_gym.physics import transient as tr
+
+    tp = default_tyre()
+    s = load_surface(name)
+    mx, my = friction_scale(tp, s, fz, "curve")
+    tc = curve_scaled_tyre(tp, s, fz)
+    kappa = np.linspace(-1.0, 0.5, 151)
+    for alpha in (0.0, 0.05, -0.12):
+        want = np.array(ref.forces(tc, fz, kappa, alpha, 0.0, mx, my)[:2])
+        pc = packed_for_scaling(tp.pack(), "curve")
+        got = np.array([mf.mf_forces(pc, fz, k, alpha, 0.0, mx, my)[:2] for k in kappa]).T
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-7)
+        # F = m F_file at every slip (the whole curve scales)
+        ff = np.array([mf.mf_forces(tp.pack(), fz, k, alpha, 0.0, 1.0, 1.0)[:2] for k in kappa]).T
+        np.testing.assert_allclose(got[0], mx * ff[0], rtol=1e-9, atol=1e-6)
+    sk_f, sa_f = ref.relaxation_lengths(tp, fz)
+    for scaling, kfac, sfac in (
+        ("curve", mx, mx),
+        ("peak", 1.0, 1.0),
+        ("curve_file_sigma", mx, 1.0),
+    ):
+        p = packed_for_scaling(tp.pack(), scaling)
+        ld = mf.mf_load_terms(p, fz, 0.0, mx, my)
+        sk, sa = tr._string_lengths(p, fz, 0.0, ld)
+        assert sk == pytest.approx(sfac * sk_f, rel=1e-12)
+        assert ld.kxk * ld.scale == pytest.approx(
+            kfac * mf.mf_slip_stiffness(tp.pack(), fz), rel=1e-12
+        )
+    # the multipliers are those of "peak" to the accuracy of the peak search (D does not depend on K)
+    mp = friction_scale(tp, s, fz, "peak")
+    assert mp == pytest.approx((mx, my), rel=1e-6)

@@ -56,6 +56,17 @@ class BoschAbsParams:
         slip_guard: guard, not in the paper: in phases 4-7 a wheel slower than
             ``(1 - slip_guard)`` x the speed estimate is released again (phase 3); 0 = off
             (the paper's cycle exactly).
+        slip_guard_phase_4: the slip guard also acts in the phase-4 hold (True: the package's
+            first reading; False: phases 5-7 only, so that a wheel still recovering from a
+            release is not released again before it re-accelerates).
+    Adaptive vehicle-speed estimate (``vref_adaptive``; ``False`` = fixed slopes above):
+        vref_adaptive: while braking, extrapolate the vehicle speed at the deceleration measured
+            between synchronous instants (a wheel at or above the estimate) instead of following
+            the fastest slipping wheel down (:func:`abs_gym.physics.abs_bosch._speed_estimate`).
+        vref_margin: [m/s^2] added to the measured deceleration when extrapolating.
+        vref_t_sync: [s] shortest interval between two deceleration measurements.
+        vref_t_extrap: [s] longest extrapolation without a synchronous instant; then the
+            estimate follows the fastest wheel at ``vref_max_decel`` again.
     """
 
     decel_a: float
@@ -77,6 +88,11 @@ class BoschAbsParams:
     p_master_min: float
     t_hold_2_max: float
     slip_guard: float = 0.0
+    slip_guard_phase_4: bool = True
+    vref_adaptive: bool = False
+    vref_margin: float = 1.0
+    vref_t_sync: float = 0.05
+    vref_t_extrap: float = 0.3
 
     def __post_init__(self) -> None:
         require_positive(
@@ -101,6 +117,14 @@ class BoschAbsParams:
         )
         require_range(self, "lambda_1", 0.0, 0.5, lo_open=True)
         require_range(self, "slip_guard", 0.0, 0.9)
+        for name in ("slip_guard_phase_4", "vref_adaptive"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(
+                    f"BoschAbsParams.{name} must be true or false, got {getattr(self, name)!r}"
+                )
+        require_range(self, "vref_margin", 0.0, 20.0)
+        require_range(self, "vref_t_sync", 1.0e-3, 1.0, lo_open=False)
+        require_range(self, "vref_t_extrap", 1.0e-3, 5.0)
         require_range(self, "ecu_period", 1.0e-4, 0.02)
         require_range(self, "r_nominal", 0.15, 0.6)
         if self.accel_A <= self.accel_a:
@@ -168,6 +192,11 @@ class BoschAbsParams:
         q[ka.QA_P_MASTER_MIN] = self.p_master_min
         q[ka.QA_T_HOLD_2_MAX] = self.t_hold_2_max
         q[ka.QA_SLIP_GUARD] = self.slip_guard
+        q[ka.QA_GUARD_PHASE_4] = 1.0 if self.slip_guard_phase_4 else 0.0
+        q[ka.QA_VREF_ADAPTIVE] = 1.0 if self.vref_adaptive else 0.0
+        q[ka.QA_VREF_MARGIN] = self.vref_margin
+        q[ka.QA_VREF_T_SYNC] = self.vref_t_sync
+        q[ka.QA_VREF_T_EXTRAP] = self.vref_t_extrap
         return q
 
     @classmethod

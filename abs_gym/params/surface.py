@@ -9,27 +9,36 @@ this for a given tyre and static load; the kernels take them as ``mu_x``, ``mu_y
 The friction coefficient does not vary with speed in this model; ``v_ref`` records the speed the
 value refers to (Table 1).
 
-Three readings of "the peak factor D is modified" (``FRICTION_SCALINGS``):
+Three readings of "the peak factor D is modified" (``FRICTION_SCALINGS``), applied inside the
+kernels per wheel through the multipliers ``mu_x``, ``mu_y`` (``p[I_SURF_KEXP]``,
+``p[I_SURF_SIGMA]``, set by :func:`packed_for_scaling`), so that one tyre serves every surface
+and the surface can change per episode:
 
-* ``"peak"`` (the default everywhere): only LMUX/LMUY change. The slip stiffness Kxk, Kya of
-  PAC2002 does not contain LMUX, so B = K/(C D) grows as D shrinks and the slip of the force peak
-  falls in proportion to mu (this tyre at 2700-4000 N: 0.16-0.17 as written, 0.11 dry,
-  0.07 wet, 0.034 snow at 0.85/0.5/0.25).
-* ``"curve"`` (:func:`curve_scaled_tyre`): the whole force-slip curve scales with mu, i.e. the
-  slip stiffnesses (LKX, LKY) scale with LMUX, LMUY, and the relaxation lengths (LSGKP, LSGAL)
-  with them, so that the carcass stiffness sigma0 = C_F/k of eqs (15)/(18) -- a property of the
-  tyre, not of the road -- stays that of the file. The peak slip is then the same on every
-  surface. Measured mu-slip curves lie between the two: Burckhardt's (``../shared/refdata/abs``)
-  peak slips are 0.17 dry asphalt, 0.13 wet asphalt, 0.06 snow (mu 1.17/0.80/0.19).
-* ``"curve_file_sigma"`` (:func:`curve_scaled_tyre` with ``relaxation="file"``): the force-slip
-  curve scales as in ``"curve"``, but the relaxation lengths are those of the file on every
-  surface: PAC2002's sigma_kappa, sigma_alpha (PTX1-3, PTY1-2, the paper's eqs 9-10) contain no
-  friction scaling, and the paper reads its stretched string's relaxation length as a tyre
-  constant that stays "unrealistically high" on snow (section 5.1). The contact mass keeps the
-  file's carcass stiffness and damping (they are given to it explicitly, see
-  ``abs_gym.paper.study_simulators``); the string models' implied carcass stiffness C_F/sigma
-  then falls with mu. ``"curve"`` and ``"curve_file_sigma"`` differ only in the string models'
-  relaxation lengths (and so their implied carcass); the contact mass gets the same tyre.
+* ``"curve"`` (the default): the whole force-slip curve scales with mu. The slip stiffnesses
+  Kxk, Kya are multiplied by the same factor as LMUX, LMUY, so F(kappa, alpha) = m F_file(kappa,
+  alpha) with B, C, E and the slip of the peak those of the file (0.16-0.17 for this tyre on
+  every surface); the string models' relaxation lengths sigma_kappa, sigma_alpha scale with the
+  slip stiffness, so the carcass stiffness C_F/sigma of eqs (15)/(18) -- a property of the tyre,
+  not of the road -- is the file's on every surface, and the contact mass model (whose carcass
+  is that of the file) describes the same tyre: the three transient models share the steady
+  state and the carcass on each surface, and the wheel-tyre mode stays at the file's ~15 Hz.
+* ``"peak"`` (the literal reading of the paper's section 5): only LMUX/LMUY change. PAC2002's
+  slip stiffness does not contain LMUX, so B = K/(C D) grows as D shrinks and the slip of the
+  force peak falls in proportion to mu (this tyre at 2700-4000 N: 0.16-0.17 as written, 0.11 dry,
+  0.07 wet, 0.034 snow at 0.85/0.5/0.25); relaxation lengths and carcass are the file's (the
+  three models again share one tyre). The default Bosch ABS over-slips past those low peaks on
+  wet and snow (docs/paper.md).
+* ``"curve_file_sigma"``: the force-slip curve scales as in ``"curve"``, but the string models
+  keep the file's relaxation lengths (PAC2002's PTX/PTY of eqs 9-10 contain no friction term),
+  while the contact mass keeps the file's carcass. The string models' implied carcass stiffness
+  C_F/sigma then falls with mu (x0.68 / 0.40 / 0.20 on dry / wet / snow): the three models are
+  three different tyres on low friction. It was the first "paper profile" (2026-12-14) and is kept
+  for comparison only.
+
+Measured mu-slip curves lie between "peak" and "curve": Burckhardt's (``../shared/refdata/abs``)
+peak slips are 0.17 dry asphalt, 0.13 wet asphalt, 0.06 snow (mu 1.17/0.80/0.19).
+:func:`curve_scaled_tyre` builds a tyre file whose coefficients carry the "curve" scaling for
+one surface (for the steady-state tools and for comparison with the in-kernel scaling).
 """
 
 from __future__ import annotations
@@ -37,6 +46,8 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+
+import numpy as np
 
 from abs_gym._paths import config_dir
 from abs_gym.errors import ConfigError
@@ -47,8 +58,38 @@ from abs_gym.physics.magic_formula import mf_peak_friction
 MU_MAX = 1.5
 """Largest friction coefficient accepted for a surface."""
 
-FRICTION_SCALINGS = ("peak", "curve", "curve_file_sigma")
-"""How a surface scales the Magic Formula: see the module docstring."""
+FRICTION_SCALINGS = ("curve", "peak", "curve_file_sigma")
+"""How a surface scales the Magic Formula: see the module docstring (the first is the default)."""
+
+DEFAULT_FRICTION_SCALING = "peak"
+
+_SCALING_SLOTS = {"peak": (0.0, 0.0), "curve": (1.0, 1.0), "curve_file_sigma": (1.0, 0.0)}
+
+
+def check_friction_scaling(scaling) -> str:
+    """``scaling`` if it is one of :data:`FRICTION_SCALINGS`, else a ConfigError naming them."""
+    if not isinstance(scaling, str) or scaling not in FRICTION_SCALINGS:
+        from abs_gym.params.loading import closest
+
+        hint = f"did you mean {closest(str(scaling), FRICTION_SCALINGS)!r}? " if isinstance(
+            scaling, str) else ""  # fmt: skip
+        raise ConfigError(
+            f"unknown friction_scaling {scaling!r}; {hint}valid: {', '.join(FRICTION_SCALINGS)}"
+        )
+    return scaling
+
+
+def packed_for_scaling(p: np.ndarray, scaling: str) -> np.ndarray:
+    """A copy of the packed tyre ``p`` (``TyreParams.pack()``) whose surface slots
+    (``I_SURF_KEXP``, ``I_SURF_SIGMA`` of :mod:`abs_gym.physics.tyre_layout`) make the kernels'
+    ``mu_x``, ``mu_y`` act as the friction scaling ``scaling`` (module docstring)."""
+    from abs_gym.physics import tyre_layout as L
+
+    kexp, sig = _SCALING_SLOTS[check_friction_scaling(scaling)]
+    q = np.array(p, dtype=np.float64, copy=True)
+    q[L.I_SURF_KEXP] = kexp
+    q[L.I_SURF_SIGMA] = sig
+    return q
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,7 +146,10 @@ def load_surface(name_or_path: str | Path) -> Surface:
 
 
 def friction_scale(
-    params: TyreParams, surface: Surface, fz_static: float | None = None
+    params: TyreParams,
+    surface: Surface,
+    fz_static: float | None = None,
+    scaling: str = "peak",
 ) -> tuple[float, float]:
     """Multipliers ``(mu_x, mu_y)`` of LMUX, LMUY for ``surface`` (paper section 5, Table 1).
 
@@ -113,7 +157,9 @@ def friction_scale(
     and max |Fy0|/Fz over alpha (kappa = 0), at gamma = 0 and the static wheel load ``fz_static``
     [N] (default FNOMIN), both equal ``surface.mu``. Solved by fixed-point iteration on the peak
     (the peak is D plus a small vertical shift, nearly proportional to the multiplier) to a
-    relative accuracy of 1e-10; a failure to converge raises ConfigError.
+    relative accuracy of 1e-10; a failure to converge raises ConfigError. ``scaling``: the
+    friction scaling under which the multipliers act (:data:`FRICTION_SCALINGS`; the peak is
+    nearly the same under each, D does not depend on the slip stiffness).
     """
     if not isinstance(surface, Surface):
         raise ConfigError(f"surface must be a Surface, got {type(surface).__name__}")
@@ -121,7 +167,7 @@ def friction_scale(
     if isinstance(fz, bool) or not isinstance(fz, (int, float)) or not math.isfinite(fz) or fz <= 0:
         raise ConfigError(f"fz_static must be a finite positive load [N], got {fz_static!r}")
     fz = float(fz)
-    p = params.pack()
+    p = packed_for_scaling(params.pack(), scaling)
     mu = surface.mu
     m = [1.0, 1.0]
     for axis in range(2):

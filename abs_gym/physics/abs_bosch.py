@@ -91,7 +91,12 @@ QA_V_ACTIVATE = 15  # [m/s]
 QA_P_MASTER_MIN = 16  # [Pa]
 QA_T_HOLD_2_MAX = 17  # phase 2 guard [s]
 QA_SLIP_GUARD = 18  # slip guard in phases 4-7, fraction of the speed estimate (0 = off)
-QA_N = 19
+QA_GUARD_PHASE_4 = 19  # 1: the slip guard also acts in the phase-4 hold; 0: phases 5-7 only
+QA_VREF_ADAPTIVE = 20  # 1: the speed estimate extrapolates at its measured deceleration
+QA_VREF_MARGIN = 21  # [m/s^2] added to the measured deceleration when extrapolating
+QA_VREF_T_SYNC = 22  # [s] shortest interval between two deceleration measurements
+QA_VREF_T_EXTRAP = 23  # [s] longest extrapolation before the estimate follows the wheels again
+QA_N = 24
 
 # ---- low-pass differentiator state ---------------------------------------------------------------
 LPD_X = 0  # previous input
@@ -111,7 +116,10 @@ CS_TIME = 2  # controller time [s]
 CS_FILT = 3  # N_FILTERS x LPD_N_STATE filter states
 CS_ALPHA = CS_FILT + N_FILTERS * LPD_N_STATE  # 4 filtered wheel angular accelerations [rad/s^2]
 CS_ALPHA_SL = CS_ALPHA + 4  # filtered acceleration of the select-low rear signal [rad/s^2]
-CS_CH = CS_ALPHA_SL + 1  # N_CHANNELS x CH_N channel states
+CS_A_EST = CS_ALPHA_SL + 1  # adaptive estimate: measured vehicle deceleration [m/s^2]
+CS_V_ANCHOR = CS_A_EST + 1  # adaptive estimate: speed at the last synchronous instant [m/s]
+CS_T_ANCHOR = CS_V_ANCHOR + 1  # adaptive estimate: time of that instant [s]
+CS_CH = CS_T_ANCHOR + 1  # N_CHANNELS x CH_N channel states
 
 # offsets inside one channel block
 CH_PHASE = 0  # 0..7 (see module docstring)
@@ -196,8 +204,12 @@ def _phase_update(cs, base, qa, dt, v, a, vveh, braking):
     elif ph == 3:
         if a > 0.0:
             new = 4
-    elif qa[QA_SLIP_GUARD] > 0.0 and v < (1.0 - qa[QA_SLIP_GUARD]) * vveh:
-        new = 3  # slip guard (not in the paper), phases 4-7: deep slip -> release again
+    elif (
+        qa[QA_SLIP_GUARD] > 0.0
+        and (ph != 4 or qa[QA_GUARD_PHASE_4] > 0.5)
+        and v < (1.0 - qa[QA_SLIP_GUARD]) * vveh
+    ):
+        new = 3  # slip guard (not in the paper), phases 5-7 (and 4): deep slip -> release
         cs[base + CH_CYCLES] += 1.0
     elif ph == 4:
         if cs[base + CH_T] + _EPS_T >= qa[QA_T_APPLY_DELAY] or a > qa[QA_ACCEL_AA]:
@@ -239,6 +251,65 @@ def _phase_update(cs, base, qa, dt, v, a, vveh, braking):
 
 
 @njit(cache=True)
+def _speed_estimate(cs, qa, dt, vmax, braking):
+    """The ECU's vehicle-speed estimate from the fastest wheel's peripheral speed ``vmax``.
+
+    Fixed slopes (``QA_VREF_ADAPTIVE`` = 0): ``clip(vmax, V - vref_max_decel dt,
+    V + vref_max_accel dt)``. Adaptive (= 1): while braking, the estimate falls at most at
+    the vehicle deceleration it measured between two synchronous instants (a wheel at or above
+    the extrapolated estimate) plus ``vref_margin``; so when all wheels slip at once it
+    extrapolates the vehicle speed instead of following the fastest slipping wheel down. After
+    ``vref_t_extrap`` without a synchronous instant it follows the wheels at the fixed slope
+    again. Not braking: the fixed slopes (free-rolling wheels are synchronous).
+    """
+    t = cs[CS_TIME]
+    if cs[CS_INIT] == 0.0:
+        cs[CS_INIT] = 1.0
+        cs[CS_A_EST] = qa[QA_VREF_MAX_DECEL]
+        cs[CS_V_ANCHOR] = vmax
+        cs[CS_T_ANCHOR] = t
+        return vmax if vmax > 0.0 else 0.0
+    v_old = cs[CS_VVEH]
+    a_lim = qa[QA_VREF_MAX_DECEL]
+    adaptive = qa[QA_VREF_ADAPTIVE] > 0.5
+    if adaptive and braking:
+        a = cs[CS_A_EST] + qa[QA_VREF_MARGIN]
+        if a < a_lim:
+            a_lim = a
+    lo = v_old - a_lim * dt
+    hi = v_old + qa[QA_VREF_MAX_ACCEL] * dt
+    v = vmax
+    if v < lo:
+        v = lo
+    elif v > hi:
+        v = hi
+    if v < 0.0:
+        v = 0.0
+    if adaptive:
+        if not braking:
+            cs[CS_A_EST] = qa[QA_VREF_MAX_DECEL]
+            cs[CS_V_ANCHOR] = v
+            cs[CS_T_ANCHOR] = t
+        elif vmax >= lo:
+            # synchronous: a wheel runs at (or above) the extrapolated vehicle speed
+            span = t - cs[CS_T_ANCHOR]
+            if span + _EPS_T >= qa[QA_VREF_T_SYNC]:
+                a_meas = (cs[CS_V_ANCHOR] - v) / span
+                if a_meas < 0.0:
+                    a_meas = 0.0
+                elif a_meas > qa[QA_VREF_MAX_DECEL]:
+                    a_meas = qa[QA_VREF_MAX_DECEL]
+                cs[CS_A_EST] = a_meas
+                cs[CS_V_ANCHOR] = v
+                cs[CS_T_ANCHOR] = t
+        elif t - cs[CS_T_ANCHOR] > qa[QA_VREF_T_EXTRAP]:
+            cs[CS_A_EST] = qa[QA_VREF_MAX_DECEL]  # lost: follow the wheels again
+            cs[CS_V_ANCHOR] = v
+            cs[CS_T_ANCHOR] = t
+    return v
+
+
+@njit(cache=True)
 def bosch_step(cs, qa, dt, omega, p_master, cmd_out):
     """Advance the controller by one ECU period ``dt`` [s]; write valve commands to ``cmd_out``.
 
@@ -266,23 +337,10 @@ def bosch_step(cs, qa, dt, omega, p_master, cmd_out):
     for i in range(1, 4):
         if omega[i] > wmax:
             wmax = omega[i]
-    vmax = r * wmax
-    if cs[CS_INIT] == 0.0:
-        vveh = vmax
-        cs[CS_INIT] = 1.0
-    else:
-        lo = cs[CS_VVEH] - qa[QA_VREF_MAX_DECEL] * dt
-        hi = cs[CS_VVEH] + qa[QA_VREF_MAX_ACCEL] * dt
-        vveh = vmax
-        if vveh < lo:
-            vveh = lo
-        elif vveh > hi:
-            vveh = hi
-    if vveh < 0.0:
-        vveh = 0.0
-    cs[CS_VVEH] = vveh
-
     braking = p_master >= qa[QA_P_MASTER_MIN]
+    cs[CS_VVEH] = _speed_estimate(cs, qa, dt, r * wmax, braking)
+    vveh = cs[CS_VVEH]
+
     c0 = _phase_update(cs, CS_CH, qa, dt, r * omega[0], cs[CS_ALPHA + 0], vveh, braking)
     c1 = _phase_update(cs, CS_CH + CH_N, qa, dt, r * omega[1], cs[CS_ALPHA + 1], vveh, braking)
     c2 = _phase_update(cs, CS_CH + 2 * CH_N, qa, dt, r * w_sl, cs[CS_ALPHA_SL], vveh, braking)

@@ -47,6 +47,7 @@ from abs_gym.physics.tyre_layout import (
     I_CAMMAX,
     I_CAMMIN,
     I_DPI,
+    I_SURF_KEXP,
     I_DREFF,
     I_FNOMIN,
     I_FORMAT,
@@ -329,14 +330,15 @@ def _kya(p, fz, gamma):
 
 
 @njit(cache=True, inline="always")
-def _fy_load(p, fz, dfz, gamma, lmuy):
+def _fy_load(p, fz, dfz, gamma, lmuy, ksy):
     """Load/camber terms of pure lateral slip Fy0 (4.E19-4.E30; MF 6.1 camber path via Kyg0).
 
     Returns (kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by), the lateral fields of
-    :class:`MfLoad` and the camber ``gs`` of the combined-slip SVyk."""
+    :class:`MfLoad` and the camber ``gs`` of the combined-slip SVyk. ``ksy``: the surface's
+    factor on the cornering stiffness (:func:`mf_load_terms`)."""
     mf61 = p[I_FORMAT] > 0.5
     dpi = p[I_DPI]
-    kya = _kya(p, fz, gamma)
+    kya = _kya(p, fz, gamma) * ksy
     kyap = _nz(kya)
     cy = p[I_PCY1] * p[I_LCY]
     if mf61:
@@ -373,9 +375,11 @@ def _fy_load(p, fz, dfz, gamma, lmuy):
 
 
 @njit(cache=True)
-def _fy0(p, fz, dfz, alpha, gamma, lmuy):
+def _fy0(p, fz, dfz, alpha, gamma, lmuy, ksy):
     """Pure lateral slip Fy0 (4.E19-4.E30) at load ``fz`` and camber ``gamma``."""
-    kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by = _fy_load(p, fz, dfz, gamma, lmuy)
+    kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by = _fy_load(
+        p, fz, dfz, gamma, lmuy, ksy
+    )
     ay = alpha + shy
     ey = ey_poly * (ey_cam - ey_g * _sign(ay)) * p[I_LEY]
     if ey > 1.0:
@@ -397,6 +401,8 @@ class MfLoad(NamedTuple):
     dfz: float
     lmux: float
     lmuy: float
+    ksx: float  # the surface's factor on Kxk (1 with "peak" friction scaling; I_SURF_KEXP)
+    ksy: float  # the surface's factor on Kya
     g2: float  # gamma^2 in the combined-slip B (MF 6.1), else 0
     # pure longitudinal slip (4.E9-4.E18)
     cx: float
@@ -437,6 +443,18 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
     dfz = (fz - fz0p) / fz0p
     lmux = p[I_LMUX] * mu_x
     lmuy = p[I_LMUY] * mu_y
+    # friction scaling beyond the peak factor (abs_gym.params.surface): the slip stiffnesses
+    # scale with mu^kexp (0 "peak": D only; 1 "curve": the whole force-slip curve scales with mu)
+    kexp = p[I_SURF_KEXP]
+    if kexp == 0.0:
+        ksx = 1.0
+        ksy = 1.0
+    elif kexp == 1.0:
+        ksx = mu_x
+        ksy = mu_y
+    else:
+        ksx = mu_x**kexp
+        ksy = mu_y**kexp
     dpi = p[I_DPI]
     g2 = gamma * gamma if mf61 else 0.0
     # Fx0
@@ -455,13 +473,15 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
         mux = (p[I_PDX1] + p[I_PDX2] * dfz) * (1.0 - p[I_PDX3] * gx * gx) * lmux
     cx = p[I_PCX1] * p[I_LCX]
     dx = mux * fz
-    kxk = _kxk(p, fz, dfz)
+    kxk = _kxk(p, fz, dfz) * ksx
     bx = kxk / _nz(cx * dx)
     shx = (p[I_PHX1] + p[I_PHX2] * dfz) * p[I_LHX]
     svx = fz * (p[I_PVX1] + p[I_PVX2] * dfz) * p[I_LVX] * lmux_v
     ex_poly = p[I_PEX1] + p[I_PEX2] * dfz + p[I_PEX3] * dfz * dfz
     # Fy0
-    kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by = _fy_load(p, fz, dfz, gamma, lmuy)
+    kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, gs, dy, by = _fy_load(
+        p, fz, dfz, gamma, lmuy, ksy
+    )
     # combined slip
     exa = p[I_REX1] + p[I_REX2] * dfz
     if exa > 1.0:
@@ -472,7 +492,7 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
         eyk = 1.0
     shyk = p[I_RHY1] + p[I_RHY2] * dfz
     return MfLoad(
-        ok, fz, scale, gamma, mf61, fz0p, dfz, lmux, lmuy, g2,
+        ok, fz, scale, gamma, mf61, fz0p, dfz, lmux, lmuy, ksx, ksy, g2,
         cx, dx, kxk, bx, shx, svx, ex_poly,
         kya, cy, shy, svy, muy, ey_poly, ey_cam, ey_g, dy, by,
         exa, dvyk0, eyk, shyk,
@@ -657,7 +677,7 @@ def _mz(p, ld, kappa, alpha, fx, fy, gyk, svyk):
             * lmuy
         )
         # MF 6.1: the moment arm acts on Fy at zero camber
-        fy0g0 = _fy0(p, fz, dfz, alpha, 0.0, lmuy)
+        fy0g0 = _fy0(p, fz, dfz, alpha, 0.0, lmuy, ld.ksy)
         fyp = gyk * fy0g0
     else:
         gz = gamma * p[I_LGAZ]

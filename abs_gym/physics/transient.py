@@ -135,7 +135,6 @@ from numba import njit
 from abs_gym.physics.magic_formula import (
     mf_alpha_terms,
     mf_carcass_stiffness,
-    mf_cornering_stiffness,
     mf_forces,
     mf_forces_at,
     mf_fx_combined,
@@ -146,11 +145,10 @@ from abs_gym.physics.magic_formula import (
     mf_limit_kappa,
     mf_load_terms,
     mf_relaxation_lengths,
-    mf_slip_stiffness,
     mf_unloaded_radius,
     mf_vertical_stiffness,
 )
-from abs_gym.physics.tyre_layout import I_ALPMAX, I_ALPMIN, I_KPUMAX, I_KPUMIN
+from abs_gym.physics.tyre_layout import I_ALPMAX, I_ALPMIN, I_KPUMAX, I_KPUMIN, I_SURF_SIGMA
 
 __all__ = [
     "MODEL_CONTACT_MASS",
@@ -262,8 +260,15 @@ def _carcass(p, q, fz):
 
 
 @njit(cache=True)
-def _string_lengths(p, fz, gamma):
+def _string_lengths(p, fz, gamma, ld):
+    """The string models' relaxation lengths sigma_kappa0, sigma_alpha0 (eqs 9-10; MF 6.1: 15,
+    18) at load ``fz``; with the "curve" friction scaling (``p[I_SURF_SIGMA]``) they scale with
+    the slip stiffness (factors ``ld.ksx``, ``ld.ksy`` of the MF load terms ``ld``), so that the
+    implied carcass stiffness C_F/sigma stays the tyre's on every surface."""
     sk, sa = mf_relaxation_lengths(p, fz, gamma)
+    if p[I_SURF_SIGMA] > 0.5:
+        sk *= ld.ksx
+        sa *= ld.ksy
     return max(abs(sk), SIGMA_MIN), max(abs(sa), SIGMA_MIN)
 
 
@@ -462,17 +467,11 @@ def _kinematic_lengths(sk0, sa0, ck, ca, eps, auw, vsx, vsy, p, ld):
     return _sigma_star(sk0, fx, ck, eps, kap), _sigma_star(sa0, fy, ca, eps, tal)
 
 
-@njit(cache=True)
-def _stiffnesses(p, fz, gamma):
-    ck = max(abs(mf_slip_stiffness(p, fz)), STIFF_MIN)
-    ca = max(abs(mf_cornering_stiffness(p, fz, gamma)), STIFF_MIN)
-    return ck, ca
-
-
 @njit(cache=True, inline="always")
 def _stiffnesses_ld(ld):
-    """``_stiffnesses`` from the MF load terms: mf_slip_stiffness = kxk scale and
-    mf_cornering_stiffness = kya scale at the same limited load and camber (same operations)."""
+    """(|Kxk|, |Kya|) floored at STIFF_MIN from the MF load terms ``ld``: mf_slip_stiffness and
+    mf_cornering_stiffness at the same limited load and camber (same operations), times the
+    surface's slip-stiffness factors ``ld.ksx``, ``ld.ksy`` (1 with "peak" friction scaling)."""
     kx = ld.kxk * ld.scale if ld.ok else 0.0
     ky = ld.kya * ld.scale if ld.ok else 0.0
     return max(abs(kx), STIFF_MIN), max(abs(ky), STIFF_MIN)
@@ -534,12 +533,12 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
     if model == MODEL_STRETCHED_STRING or model == MODEL_MODIFIED_STRING:
         u1 = s[S_U1]
         v1 = s[S_V1]
-        sk, sa = _string_lengths(p, fz, gamma)
+        sk, sa = _string_lengths(p, fz, gamma, ld)
         if model == MODEL_STRETCHED_STRING:
             kt = u1 / sk  # eq (11) (without sign(U_w), see module docstring)
             ta = v1 / sa  # tan(alpha'), eq (12)
         else:
-            ck, ca = _stiffnesses(p, fz, gamma)
+            ck, ca = _stiffnesses_ld(ld)
             if q[Q_SIGMA_STAR] > 1.5:
                 sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
                 kt = u1 / sks
@@ -752,7 +751,7 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     use, sharing the terms of the unperturbed slip (the same operations as ``mf_forces``)."""
     auw = abs(uw)
     vsy = vw
-    sk, sa = _string_lengths(p, fz, gamma)
+    sk, sa = _string_lengths(p, fz, gamma, ld)
     u1 = s[S_U1]
     v1 = s[S_V1]
     ck = ca = eps = 0.0
@@ -887,14 +886,14 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         return
     if auw <= 0.0:
         return
-    sk, sa = _string_lengths(p, fz, gamma)
+    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+    sk, sa = _string_lengths(p, fz, gamma, ld)
     kap = -vsx / auw
     tal = vsy / auw
     s[S_U1] = sk * kap
     s[S_V1] = sa * tal
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 1.5:
-        ck, ca = _stiffnesses(p, fz, gamma)
-        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+        ck, ca = _stiffnesses_ld(ld)
         if ld.ok:
             sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
             s[S_U1] = sks * kap
@@ -902,9 +901,8 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         return
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 0.5:
         # exact fixed point: kappa' = kappa, tan alpha' = tan alpha give the deflections directly
-        ck, ca = _stiffnesses(p, fz, gamma)
+        ck, ca = _stiffnesses_ld(ld)
         eps = q[Q_EPS_F]
-        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
         if ld.ok:
             fx, fy = mf_fx_fy_at(p, ld, kap, math.atan(tal))
             s[S_U1] = _g_of_slip(sk, fx, ck, eps, kap)
@@ -912,9 +910,8 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         return
     if model == MODEL_MODIFIED_STRING:
         # Newton iterations on kappa'(u1) = kappa, tan alpha'(v1) = tan alpha (diagonal Jacobian)
-        ck, ca = _stiffnesses(p, fz, gamma)
+        ck, ca = _stiffnesses_ld(ld)
         eps = q[Q_EPS_F]
-        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
         for _ in range(60):
             u1 = s[S_U1]
             v1 = s[S_V1]

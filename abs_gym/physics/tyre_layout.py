@@ -408,9 +408,13 @@ I_FORMAT = 183  # format flag: 0.0 = PAC2002 / MF 5.2 equations, 1.0 = MF 6.1 eq
 I_HAS_PT = 184  # 1.0 if the file gives PTX1 and PTY1, PTY2 (eqs 9-10 used), else 0.0 (eqs 15, 18)
 I_FZ0P = 185  # derived: Fz0' = FNOMIN * LFZO [N]
 I_DPI = 186  # derived: dpi = (INFLPRES - NOMPRES) / NOMPRES (0 when NOMPRES is 0)
+# How the kernels' surface multipliers mu_x, mu_y (which multiply LMUX, LMUY) act beyond the peak
+# factor, set by abs_gym.params.surface.packed_for_scaling (the friction scaling of the run):
+I_SURF_KEXP = 187  # the slip stiffnesses Kxk, Kya are multiplied by mu^I_SURF_KEXP (0: "peak")
+I_SURF_SIGMA = 188  # 1.0: the relaxation lengths scale with the slip stiffness ("curve"), else kept
 
 N_COEFFICIENTS = 183
-N_PACKED = 187
+N_PACKED = 189
 
 FORMAT_CODES: dict[str, float] = {"PAC2002": 0.0, "MF52": 0.0, "MF61": 1.0}
 """Value of the FORMAT slot for each `TyreParams.format`."""

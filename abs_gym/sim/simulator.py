@@ -14,7 +14,8 @@ runs inside the loop every ECU period.
 
 Overrides (keyword arguments): ``dt`` [s] physics step (default :data:`DEFAULT_DT`),
 ``record_every`` (trace decimation), ``vehicle`` / ``tyre`` / ``transient`` / ``brakes``
-(parameter objects or YAML paths), and the scenario factory's own arguments (e.g. ``v0``,
+(parameter objects or YAML paths), ``friction_scaling`` (how a surface scales the tyre,
+:data:`abs_gym.params.surface.FRICTION_SCALINGS`, default ``"curve"``), and the scenario factory's own arguments (e.g. ``v0``,
 ``t_brake``, ``p_brake``, see :mod:`abs_gym.sim.scenarios`). Unknown names raise ConfigError
 naming the closest valid one.
 """
@@ -31,7 +32,14 @@ from abs_gym.errors import ConfigError, SimulationError
 from abs_gym.params import loading
 from abs_gym.params.brakes import BrakeParams, default_brakes
 from abs_gym.params.enums import TyreModel
-from abs_gym.params.surface import Surface, friction_scale, load_surface
+from abs_gym.params.surface import (
+    DEFAULT_FRICTION_SCALING,
+    Surface,
+    check_friction_scaling,
+    friction_scale,
+    load_surface,
+    packed_for_scaling,
+)
 from abs_gym.params.transient import TransientParams, default_transient, load_transient
 from abs_gym.params.tyre import TyreParams, default_tyre
 from abs_gym.params.vehicle import VehicleParams, default_vehicle, load_vehicle
@@ -51,7 +59,7 @@ from abs_gym.sim.metrics import compute_metrics
 from abs_gym.sim.scenarios import Scenario, get_scenario
 
 DEFAULT_DT = 1.0e-3  # [s] physics step chosen by the convergence study (docs/convergence.md)
-_SIM_KEYS = ("dt", "record_every", "vehicle", "tyre", "transient", "brakes")
+_SIM_KEYS = ("dt", "record_every", "vehicle", "tyre", "transient", "brakes", "friction_scaling")
 
 
 # ---- resolution of user inputs -------------------------------------------------------------
@@ -252,7 +260,15 @@ class Simulator:
     :class:`abs_gym.sim.batch.VehicleBatch` uses the same.
     """
 
-    def __init__(self, vehicle=None, tyre=None, transient=None, brakes=None, dt=DEFAULT_DT):
+    def __init__(
+        self,
+        vehicle=None,
+        tyre=None,
+        transient=None,
+        brakes=None,
+        dt=DEFAULT_DT,
+        friction_scaling: str = DEFAULT_FRICTION_SCALING,
+    ):
         self.vehicle: VehicleParams = _param(
             vehicle, VehicleParams, default_vehicle, load_vehicle, "vehicle"
         )
@@ -266,8 +282,11 @@ class Simulator:
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not (0 < dt <= 0.01):
             raise ConfigError(f"dt must be a step in (0, 0.01] s, got {dt!r}")
         self.dt = float(dt)
+        self.friction_scaling = check_friction_scaling(friction_scaling)
         self.pv = self.vehicle.pack()
-        self.p = np.ascontiguousarray(self.tyre.pack(), dtype=np.float64)
+        self.p = np.ascontiguousarray(
+            packed_for_scaling(self.tyre.pack(), self.friction_scaling), dtype=np.float64
+        )
         self.q = np.ascontiguousarray(self.transient.pack(self.tyre), dtype=np.float64)
         self.qb = np.ascontiguousarray(self.brakes.pack(), dtype=np.float64)
         self._mu_cache: dict = {}
@@ -280,7 +299,9 @@ class Simulator:
             mx = np.empty(4)
             my = np.empty(4)
             for i in range(4):
-                mx[i], my[i] = friction_scale(self.tyre, surface, float(loads[i]))
+                mx[i], my[i] = friction_scale(
+                    self.tyre, surface, float(loads[i]), self.friction_scaling
+                )
             self._mu_cache[key] = (mx, my)
         return self._mu_cache[key]
 
