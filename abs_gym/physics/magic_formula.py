@@ -47,7 +47,6 @@ from abs_gym.physics.tyre_layout import (
     I_CAMMAX,
     I_CAMMIN,
     I_DPI,
-    I_SURF_KEXP,
     I_DREFF,
     I_FNOMIN,
     I_FORMAT,
@@ -201,6 +200,7 @@ from abs_gym.physics.tyre_layout import (
     I_SSZ2,
     I_SSZ3,
     I_SSZ4,
+    I_SURF_KEXP,
     I_UNLOADED_RADIUS,
     I_VERTICAL_STIFFNESS,
 )
