@@ -231,7 +231,6 @@ def task_reset_row(x, rs, e, pv, qa, cst, obs):
     e[E_DIST0] = x[S_DIST]
     e[E_T0] = x[S_T]
     vmax = 0.0
-    vref = -1.0e9
     mode = int(cst[C_MODE])
     a0 = 1.0 if (mode == M_VALVE or mode == M_RATE) else 0.0
     for w in range(4):
@@ -240,9 +239,10 @@ def task_reset_row(x, rs, e, pv, qa, cst, obs):
         e[E_PREV + w] = 1.0
         e[E_ACT + w] = a0
         vmax = max(vmax, x[S_OMEGA + w] * cst[C_R_NOM])
-        vref = max(vref, _wheel_ref(x, pv, cst, w))
     e[E_VEST] = vmax
-    e[E_VHAT] = max(vref, 0.0)
+    # initial speed estimate: the non-driven (front) axle's mean yaw-corrected wheel speed; the
+    # driven rear wheels still carry the lead-in's drive slip (+4 % on the inner rear in the turn)
+    e[E_VHAT] = max(0.5 * (_wheel_ref(x, pv, cst, 0) + _wheel_ref(x, pv, cst, 1)), 0.0)
     _slip_estimates(x, pv, e, cst)
     e[E_PHI] = potential(x, rs, e)
     bosch_reset(e[E_BOSCH : E_BOSCH + ABS_N_STATE], qa)

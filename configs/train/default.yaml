@@ -24,13 +24,16 @@ env:
   speed_range_kmh: [50, 90]
   extra:
     decision_period: 0.01   # [s] action held for 5 ECU periods
-    shaping: 1.0            # potential-based shaping weight (gamma = the algorithm's)
+    shaping: 1.0            # potential-based shaping weight
+    shaping_gamma: 1.0      # F = Phi(s') - Phi(s): invariant for the episode's total distance
+    slip_target_mid: 0.05   # log-scale target slip: a = -1, 0, 1 -> 0.01, 0.05, 0.25
+    reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock (docs/results.md)
 eval:
   freq: 50000
   episodes: 1
   seed: 10000
   surfaces: [dry, wet, snow]
-  manoeuvres: [straight]
+  manoeuvres: [straight, turn]
 learner:
   slip_features: false      # the env's observation already has the ECU slip estimates
   speed_observer: false     # ... and the ECU speed estimate
@@ -44,7 +47,7 @@ hyperparams:
     n_steps: 256            # x 16 envs = 4096 decisions per update
     batch_size: 512
     n_epochs: 10
-    gamma: 0.99             # per 10 ms decision: horizon ~1 s of a 2-8 s stop
+    gamma: 0.95             # per 10 ms decision: horizon ~0.2 s, the wheel-slip dynamics
     gae_lambda: 0.95
     learning_rate: 3.0e-4
     clip_range: 0.2
@@ -59,9 +62,9 @@ hyperparams:
     buffer_size: 200000
     batch_size: 256
     learning_starts: 2000
-    gamma: 0.99
+    gamma: 0.95
     tau: 0.01
-    train_freq: 16
+    train_freq: 4           # x 16 envs: one gradient step per 16 decisions
     gradient_steps: 4
     policy_kwargs:
       net_arch: [64, 64]
@@ -71,8 +74,8 @@ hyperparams:
     buffer_size: 200000
     batch_size: 256
     learning_starts: 2000
-    gamma: 0.99
-    train_freq: 16
+    gamma: 0.95
+    train_freq: 4
     gradient_steps: 4
     noise_std: 0.2
     policy_kwargs:
