@@ -388,6 +388,7 @@ def test_driver_release_ends_cycle(qp):
 
 
 def test_vehicle_speed_estimate_is_own_and_rate_limited(qp):
+    qp = replace(qp, vref_adaptive=False)  # the fixed slopes
     qa = qp.pack()
     cs = np.zeros(K.ABS_N_STATE)
     K.bosch_reset(cs, qa)
@@ -404,6 +405,76 @@ def test_vehicle_speed_estimate_is_own_and_rate_limited(qp):
     v0 = cs[K.CS_VVEH]
     K.bosch_step(cs, qa, T, w, 100e5, out)
     assert cs[K.CS_VVEH] == pytest.approx(v0 + qp.vref_max_accel * T)
+
+
+def _estimate_run(p, v0=20.0, decel=0.5 * G, slip_from=0.6, slip_to=0.9, slip=0.2, n=500):
+    """The estimate of ``p`` for a car braking at ``decel`` whose four wheels roll in sync with it,
+    except in [slip_from, slip_to) s where all four slip by ``slip`` at once (wet/snow)."""
+    qa = p.pack()
+    cs = np.zeros(K.ABS_N_STATE)
+    K.bosch_reset(cs, qa)
+    out = np.zeros(4)
+    T = p.ecu_period
+    est, true = [], []
+    for k in range(n):
+        t = k * T
+        v = max(v0 - decel * t, 0.0)
+        s = slip if slip_from <= t < slip_to else 0.0
+        w = np.full(4, v * (1.0 - s) / p.r_nominal)
+        K.bosch_step(cs, qa, T, w, 100e5, out)
+        est.append(cs[K.CS_VVEH])
+        true.append(v)
+    return np.array(est), np.array(true)
+
+
+def test_adaptive_estimate_extrapolates_when_all_wheels_slip(qp):
+    """All four wheels slip 20 % at once for 0.3 s on a car braking at 0.5 g: the fastest-wheel
+    estimate follows them down (error -20 % of the speed), the adaptive one extrapolates at the
+    deceleration it measured while the wheels were in sync, within vref_margin x time."""
+    fixed = replace(qp, vref_adaptive=False)
+    adapt = replace(qp, vref_adaptive=True, vref_margin=1.0)
+    T = qp.ecu_period
+    ef, vt = _estimate_run(fixed)
+    ea, _ = _estimate_run(adapt)
+    k = int(round(0.85 / T))  # inside the slip burst
+    assert ef[k] < vt[k] - 1.5  # falls at vref_max_decel towards the slipping wheels
+    assert 0.0 <= vt[k] - ea[k] <= adapt.vref_margin * (0.85 - 0.6) + 0.05
+    # in sync the adaptive estimate is the wheel speed
+    k0 = int(round(0.5 / T))
+    assert ea[k0] == pytest.approx(vt[k0], rel=1e-9)
+    # after the burst the wheels are back in sync and the estimate follows them again
+    k1 = int(round(1.0 / T))
+    assert ea[k1] == pytest.approx(vt[k1], abs=0.05)
+
+
+def test_adaptive_estimate_recovers_after_losing_sync(qp):
+    """Wheels that stay below the extrapolation longer than vref_t_extrap (a car decelerating
+    faster than measured): the estimate falls back to following the fastest wheel."""
+    adapt = replace(qp, vref_adaptive=True, vref_margin=0.2, vref_t_extrap=0.2)
+    T = qp.ecu_period
+    est, vt = _estimate_run(adapt, slip_from=0.5, slip_to=2.0, slip=0.3, n=800)
+    k = int(round(1.55 / T))
+    assert est[k] == pytest.approx(0.7 * vt[k], rel=1e-6)
+
+
+@pytest.mark.parametrize("in_phase_4", [True, False])
+def test_slip_guard_phase_4_switch(qp, in_phase_4):
+    """A wheel that stays deep in slip after the release: with slip_guard_phase_4 the guard
+    releases it again during the phase-4 hold; without, phase 4 runs to its end first."""
+    p = replace(qp, slip_guard=0.05, slip_guard_phase_4=in_phase_4, vref_adaptive=False,
+                t_apply_delay=0.04)  # fmt: skip
+    base = _cycle_rule(p)
+
+    def rule(ph, t):
+        return 5.0 if ph == 4 else base(ph, t)  # phase 4: the wheel barely re-accelerates
+
+    s = Script(p, decel=0.3 * G).run(rule, 300)
+    seq = _sequence(s.log)
+    assert seq[:4] == [1, 2, 3, 4], seq
+    if in_phase_4:
+        assert seq[4] == 3, seq
+    else:
+        assert seq[4] == 5, seq
 
 
 # ---- NaN / bad input -------------------------------------------------------------------------------
@@ -470,7 +541,13 @@ def test_no_nan_on_finite_input(qp):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_kernel_matches_plain_python_reference(qp, seed):
+@pytest.mark.parametrize("variant", ["as_configured", "legacy", "adaptive"])
+def test_kernel_matches_plain_python_reference(qp, seed, variant):
+    if variant == "legacy":  # the first release's readings: fixed slopes, guard also in phase 4
+        qp = replace(qp, vref_adaptive=False, slip_guard_phase_4=True)
+    elif variant == "adaptive":
+        qp = replace(qp, vref_adaptive=True, slip_guard_phase_4=False, vref_margin=0.7,
+                     vref_t_sync=0.03, vref_t_extrap=0.2)  # fmt: skip
     rng = np.random.default_rng(seed)
     qa = qp.pack()
     cs = np.zeros(K.ABS_N_STATE)

@@ -21,9 +21,11 @@ from abs_gym.envs import observation as ob
 from abs_gym.envs.options import EpisodeChoice, OptionSet, parse_options
 from abs_gym.errors import ConfigError
 from abs_gym.params.loading import unknown_key_message
+from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
 from abs_gym.sim.batch import VehicleBatch
 from abs_gym.sim.controllers import BoschAbs
+from abs_gym.sim.scenarios import Scenario, get_scenario
 from abs_gym.sim.simulator import health_error
 
 G = 9.81
@@ -44,7 +46,18 @@ SCORE_METRICS = (
     "wheel_lock_time_s",
 )
 FINAL_FLAGS = ("stopped", "numerical_failure")
-MANOEUVRE_SCENARIO = {"straight": "straight", "turn": "turn"}
+def manoeuvre_scenarios(turn_hand_wheel_deg: float | None = None) -> dict[str, Scenario]:
+    """The env's manoeuvres as scenarios: ``"straight"`` and ``"turn"`` of
+    :mod:`abs_gym.sim.scenarios` (the turn with ``turn_hand_wheel_deg`` [deg] counter-clockwise,
+    default the scenario's own, :data:`abs_gym.sim.scenarios.TURN_HAND_WHEEL_DEG`)."""
+    if turn_hand_wheel_deg is None:
+        turn = get_scenario("turn")
+    else:
+        hw = turn_hand_wheel_deg
+        if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
+            raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
+        turn = get_scenario("turn", hand_wheel=-math.radians(float(hw)))
+    return {"straight": get_scenario("straight"), "turn": turn}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,6 +125,8 @@ class BrakingCore:
         brakes=None,
         abs_params=None,
         parallel: bool | None = None,
+        friction_scaling: str = DEFAULT_FRICTION_SCALING,
+        turn_hand_wheel_deg: float | None = None,
     ):
         if parallel not in (None, True, False):
             raise ConfigError(f"parallel must be None (auto), True or False, got {parallel!r}")
@@ -133,6 +148,7 @@ class BrakingCore:
         self.channels = int(channels)
         self.privileged = bool(privileged)
         self.options: OptionSet = parse_options(tyre_model, surface, manoeuvre, speed)
+        self.scenarios = manoeuvre_scenarios(turn_hand_wheel_deg)
         self.weights = _weights(reward_weights)
         from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
         from abs_gym.sim.simulator import _param
@@ -149,6 +165,7 @@ class BrakingCore:
             transient=transient,
             brakes=brakes,
             controller=bosch,
+            friction_scaling=friction_scaling,
             **kw,
         )
         self.dt = self.batch.dt
@@ -251,7 +268,7 @@ class BrakingCore:
         for i, ch in zip(rows, choices, strict=True):
             b.configure(
                 i,
-                MANOEUVRE_SCENARIO[ch.manoeuvre],
+                self.scenarios[ch.manoeuvre],
                 ch.tyre_model,
                 ch.surface,
                 abs_on=False,

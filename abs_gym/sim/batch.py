@@ -43,6 +43,7 @@ from abs_gym.errors import ConfigError
 from abs_gym.params.enums import TyreModel
 from abs_gym.physics import state as S
 from abs_gym.physics.integrate import init_state, step_batch, step_batch_serial
+from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.sim.metrics import reference_path
 from abs_gym.sim.scenarios import PROGRAM_LEN, Scenario, get_scenario
 from abs_gym.sim.simulator import (
@@ -64,6 +65,7 @@ class VehicleBatch:
         vehicle, tyre, transient, brakes: parameter objects or YAML paths (defaults if None).
         controller: the ABS used by rows configured with ``abs_on=True`` (``"bosch"`` or a
             BoschAbs; its ECU period must be a multiple of ``dt`` for exact sampling).
+        friction_scaling: how a surface scales the tyre (``abs_gym.params.surface``).
     """
 
     def __init__(
@@ -75,10 +77,11 @@ class VehicleBatch:
         transient=None,
         brakes=None,
         controller="bosch",
+        friction_scaling: str = DEFAULT_FRICTION_SCALING,
     ):
         if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
             raise ConfigError(f"n_envs must be a positive int, got {n_envs!r}")
-        self.sim = Simulator(vehicle, tyre, transient, brakes, dt)
+        self.sim = Simulator(vehicle, tyre, transient, brakes, dt, friction_scaling)
         self.dt = self.sim.dt
         _, self.qa, _ = resolve_controller(controller)
         check_ecu_period(self.qa, self.dt)

@@ -34,6 +34,10 @@ from abs_gym.params import loading
 
 KMH = 1.0 / 3.6
 BAR = 1.0e5
+TURN_HAND_WHEEL_DEG = 90.0
+"""Hand-wheel angle [deg, counter-clockwise] of the ``"turn"`` scenario (module docstring)."""
+PEDAL_APPLY_TIME = 0.15
+"""[s] the driver's master-pressure ramp from 0 to ``p_brake`` in the emergency stops."""
 PROGRAM_LEN = 64  # fixed length of the padded program arrays of the kernels
 
 
@@ -119,7 +123,7 @@ def straight(
     v0: float = 70 * KMH,
     t_brake: float = 1.0,
     p_brake: float = 120 * BAR,
-    t_apply: float = 0.15,
+    t_apply: float = PEDAL_APPLY_TIME,
     t_max: float | None = None,
 ) -> Scenario:
     """Section 5.1: straight-line braking from 70 km/h, brake applied after 1 s."""
@@ -136,11 +140,11 @@ def straight(
 def turn(
     v0: float = 70 * KMH,
     t_steer: float = 0.2,
-    hand_wheel: float = -math.pi / 2,
+    hand_wheel: float = -math.radians(TURN_HAND_WHEEL_DEG),
     t_ramp: float = 0.2,
     t_brake: float = 1.2,
     p_brake: float = 120 * BAR,
-    t_apply: float = 0.15,
+    t_apply: float = PEDAL_APPLY_TIME,
     t_max: float | None = None,
 ) -> Scenario:
     """Section 5.2: 70 km/h, 90 deg counter-clockwise hand wheel at 0.2 s, brake 1 s after."""

@@ -57,6 +57,9 @@ class BoschAbsRef:
         self.filters = [LowPassDiffRef(p.filter_cutoff, self.T) for _ in range(5)]
         self.channels = [ChannelRef() for _ in range(3)]
         self.v_est = None
+        self.t = 0.0
+        self.a_est = p.vref_max_decel  # adaptive estimate: measured vehicle deceleration
+        self.anchor = None  # (speed, time) of the last synchronous instant
         self.alpha = [0.0] * 4
         self.alpha_sl = 0.0
 
@@ -84,8 +87,12 @@ class BoschAbsRef:
         elif old == 3:
             if a > 0.0:
                 new = 4
-        elif p.slip_guard > 0.0 and v < (1.0 - p.slip_guard) * v_est:
-            new = 3  # slip guard in phases 4-7
+        elif (
+            p.slip_guard > 0.0
+            and (old != 4 or p.slip_guard_phase_4)
+            and v < (1.0 - p.slip_guard) * v_est
+        ):
+            new = 3  # slip guard in phases 5-7 (and 4 with slip_guard_phase_4)
             ch.cycles += 1
         elif old == 4:
             if ch.t + eps >= p.t_apply_delay or a > p.accel_A:
@@ -121,6 +128,35 @@ class BoschAbsRef:
         ch.cmd = cmd
         return cmd
 
+    def _speed(self, v_max, braking):
+        """Vehicle-speed estimate: the fastest wheel within slope limits; adaptive: while
+        braking the falling limit is the deceleration measured between the last two instants at
+        which a wheel ran at (or above) the extrapolated estimate, plus vref_margin."""
+        p = self.p
+        T = self.T
+        if self.v_est is None:
+            self.anchor = (v_max, self.t)
+            return max(v_max, 0.0)
+        decel = p.vref_max_decel
+        if p.vref_adaptive and braking:
+            decel = min(self.a_est + p.vref_margin, p.vref_max_decel)
+        lo = self.v_est - decel * T
+        v = min(max(v_max, lo), self.v_est + p.vref_max_accel * T)
+        v = max(v, 0.0)
+        if p.vref_adaptive:
+            v_a, t_a = self.anchor
+            if not braking:
+                self.a_est = p.vref_max_decel
+                self.anchor = (v, self.t)
+            elif v_max >= lo:
+                if self.t - t_a + 1e-9 >= p.vref_t_sync:
+                    self.a_est = min(max((v_a - v) / (self.t - t_a), 0.0), p.vref_max_decel)
+                    self.anchor = (v, self.t)
+            elif self.t - t_a > p.vref_t_extrap:
+                self.a_est = p.vref_max_decel
+                self.anchor = (v, self.t)
+        return v
+
     def step(self, omega, p_master):
         p = self.p
         T = self.T
@@ -129,14 +165,9 @@ class BoschAbsRef:
         w_sl = min(w[2], w[3])
         self.alpha_sl = self.filters[4](w_sl)
         v_max = p.r_nominal * max(w)
-        if self.v_est is None:
-            v = v_max
-        else:
-            v = min(
-                max(v_max, self.v_est - p.vref_max_decel * T), self.v_est + p.vref_max_accel * T
-            )
-        self.v_est = max(v, 0.0)
         braking = p_master >= p.p_master_min
+        self.v_est = self._speed(v_max, braking)
+        self.t += T
         c0 = self._channel(self.channels[0], p.r_nominal * w[0], self.alpha[0], self.v_est, braking)
         c1 = self._channel(self.channels[1], p.r_nominal * w[1], self.alpha[1], self.v_est, braking)
         c2 = self._channel(self.channels[2], p.r_nominal * w_sl, self.alpha_sl, self.v_est, braking)
