@@ -407,7 +407,7 @@ def test_vehicle_speed_estimate_is_own_and_rate_limited(qp):
     assert cs[K.CS_VVEH] == pytest.approx(v0 + qp.vref_max_accel * T)
 
 
-def _estimate_run(p, v0=20.0, decel=0.5 * G, slip_from=0.6, slip_to=0.9, slip=0.2, n=500):
+def _estimate_run(p, v0=20.0, decel=0.5 * G, slip_from=0.6, slip_to=0.9, slip=0.2, n=600):
     """The estimate of ``p`` for a car braking at ``decel`` whose four wheels roll in sync with it,
     except in [slip_from, slip_to) s where all four slip by ``slip`` at once (wet/snow)."""
     qa = p.pack()
