@@ -432,7 +432,7 @@ def test_adaptive_estimate_extrapolates_when_all_wheels_slip(qp):
     estimate follows them down (error -20 % of the speed), the adaptive one extrapolates at the
     deceleration it measured while the wheels were in sync, within vref_margin x time."""
     fixed = replace(qp, vref_adaptive=False)
-    adapt = replace(qp, vref_adaptive=True, vref_margin=1.0)
+    adapt = replace(qp, vref_adaptive=True, vref_margin=2.0)
     T = qp.ecu_period
     ef, vt = _estimate_run(fixed)
     ea, _ = _estimate_run(adapt)

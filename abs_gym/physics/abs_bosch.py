@@ -258,7 +258,8 @@ def _speed_estimate(cs, qa, dt, vmax, braking):
     V + vref_max_accel dt)``. Adaptive (= 1): while braking, the estimate falls at most at
     the vehicle deceleration it measured between two synchronous instants (a wheel at or above
     the extrapolated estimate) plus ``vref_margin``; so when all wheels slip at once it
-    extrapolates the vehicle speed instead of following the fastest slipping wheel down. After
+    extrapolates the vehicle speed instead of following the fastest slipping wheel down (and
+    no measurement is taken while the estimate rises at its limit towards a faster wheel). After
     ``vref_t_extrap`` without a synchronous instant it follows the wheels at the fixed slope
     again. Not braking: the fixed slopes (free-rolling wheels are synchronous).
     """
@@ -290,8 +291,9 @@ def _speed_estimate(cs, qa, dt, vmax, braking):
             cs[CS_A_EST] = qa[QA_VREF_MAX_DECEL]
             cs[CS_V_ANCHOR] = v
             cs[CS_T_ANCHOR] = t
-        elif vmax >= lo:
-            # synchronous: a wheel runs at (or above) the extrapolated vehicle speed
+        elif lo <= vmax <= hi:
+            # synchronous: the fastest wheel runs within the estimate's slopes (not below the
+            # extrapolation, and not above it while the estimate is still catching up)
             span = t - cs[CS_T_ANCHOR]
             if span + _EPS_T >= qa[QA_VREF_T_SYNC]:
                 a_meas = (cs[CS_V_ANCHOR] - v) / span

@@ -141,14 +141,15 @@ class BoschAbsRef:
         if p.vref_adaptive and braking:
             decel = min(self.a_est + p.vref_margin, p.vref_max_decel)
         lo = self.v_est - decel * T
-        v = min(max(v_max, lo), self.v_est + p.vref_max_accel * T)
+        hi = self.v_est + p.vref_max_accel * T
+        v = min(max(v_max, lo), hi)
         v = max(v, 0.0)
         if p.vref_adaptive:
             v_a, t_a = self.anchor
             if not braking:
                 self.a_est = p.vref_max_decel
                 self.anchor = (v, self.t)
-            elif v_max >= lo:
+            elif lo <= v_max <= hi:
                 if self.t - t_a + 1e-9 >= p.vref_t_sync:
                     self.a_est = min(max((v_a - v) / (self.t - t_a), 0.0), p.vref_max_decel)
                     self.anchor = (v, self.t)
