@@ -195,7 +195,7 @@ def test_pretrained_policy_loads_and_evaluates(folder):
     assert "python train.py" in readme
     pol = ev.load_sb3_policy(folder)
     suite = ev.benchmark_suite(1, ["contact_mass"], ["dry"], ["straight"])
-    row = ev.evaluate_policy(pol, suite, env_kwargs={"action_mode": pol.action_mode})[0]
+    row = ev.evaluate_policy(pol, suite)[0]  # the env kwargs saved with the policy
     ideal = row["ideal_distance_m"]
     # a trained controller: well short of a locked-wheel stop, no wheel lock
     assert ideal < row["braking_distance_m"] < 1.25 * ideal

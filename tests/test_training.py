@@ -48,6 +48,7 @@ eval:
   surfaces: [dry]
   manoeuvres: [straight]
 pretrain:
+  method: oracle
   steps: 64
   iterations: 2
   epochs: 2
@@ -64,7 +65,7 @@ hyperparams:
 # ---- configuration: fast --------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["default.yaml", "published.yaml"])
+@pytest.mark.parametrize("name", ["default.yaml", "published.yaml", "dagger.yaml", "transfer.yaml"])
 def test_shipped_configs_load_and_build(name):
     cfg = load_train_config(config_path("train", name))
     assert isinstance(cfg, TrainConfig)
@@ -146,6 +147,32 @@ def test_cli_flags_override_yaml(tmp_path):
         from abs_gym.envs.options import parse_tyre_models
 
         parse_tyre_models(cfg.env.tyre_model)
+
+
+def test_default_is_from_scratch_and_pretrain_oracle_selects_dagger():
+    """The default config: no oracle, no demonstrations, no privileged observation; the
+    policy's env kwargs (action mode, decision period, slip scale) travel with the model."""
+    _, cfg, _ = train_cli.parse([])
+    assert cfg.pretrain.method == "none"
+    assert cfg.env.action_mode == "slip_target"
+    assert not cfg.env.extra.get("privileged", False)
+    assert cfg.learner.action == "rate" and not cfg.learner.slip_features
+    kw = cfg.env_kwargs()
+    assert kw["shaping"] > 0 and kw["shaping_gamma"] == 1.0
+    assert cfg.io.env["action_mode"] == "slip_target"
+    assert cfg.io.env["decision_period"] == pytest.approx(0.01)
+    assert "shaping" not in cfg.io.env and "reward_weights" not in cfg.io.env
+    _, cfg, _ = train_cli.parse(["--pretrain", "oracle"])
+    assert cfg.pretrain.method == "oracle" and cfg.pretrain.steps > 0
+    assert cfg.env.action_mode == "pressure_rate"
+    _, cfg, _ = train_cli.parse(["--pretrain", "none", "--config", str(config_path("train", "dagger.yaml"))])
+    assert cfg.pretrain.method == "none"
+
+
+def test_env_shaping_gamma_follows_the_algorithm(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text("env:\n  action_mode: slip_target\n  extra: {shaping: 1.0}\nhyperparams:\n  ppo: {gamma: 0.9}\n")
+    assert load_train_config(p).env_kwargs()["shaping_gamma"] == 0.9
 
 
 def test_resume_infers_run_folder_and_config(tmp_path):
