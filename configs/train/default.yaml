@@ -10,7 +10,7 @@
 # Hyperparameters in the RL Zoo's style (one block per algorithm; the block of `algo` is
 # used; keys checked against the SB3 constructor).
 algo: ppo
-total_timesteps: 100000     # decisions (10 ms each), summed over the envs
+total_timesteps: 300000     # decisions (10 ms each), summed over the envs
 n_envs: 16
 seed: 0
 normalize_obs: true

@@ -1,33 +1,35 @@
-# The published configuration (docs/results.md): default.yaml with more DAgger data (64 envs,
-# 12 rounds), a longer PPO fine-tuning and evaluation on both manoeuvres.
-# Default run of `python train.py` (a few minutes on 2 CPU cores): the batched numba VectorEnv,
-# continuous brake-pressure-rate actions, tyre model, surface, manoeuvre and initial speed
-# drawn per episode. Two phases (agents/training.py):
-#   1. pretrain: DAgger teacher-student distillation of the privileged ideal-slip oracle
-#      (true slip, peak slip) into the policy network, which sees the ECU observation only;
-#   2. PPO fine-tuning on the env reward plus the speed-potential shaping, evaluated against
-#      the Bosch ABS on fixed seeds every eval.freq steps; the best evaluation is kept
-#      (best/), and the final table is of best/.
-# Why not PPO from scratch: with a 2 ms control period, rate-limited hydraulics and wheels
-# that lock within ~50 ms, white exploration noise is averaged away by the modulator and a
-# locked wheel gives no local gradient (releasing a little changes nothing until the wheel
-# spins up); PPO runs of 150k-600k steps from scratch drifted to locked or under-braked
-# controllers (docs/results.md, "What did not work").
+# The published configuration (docs/results.md, agents/pretrained/): default.yaml trained
+# longer, three seeds (`--seed 0/1/2`), evaluated every 50k steps on both manoeuvres; the best
+# evaluation of each seed is kept. PPO FROM SCRATCH (no oracle, no demonstrations, no
+# privileged observation).
+# The action is a target slip per wheel (env action_mode "slip_target"), held for the decision
+# period (10 ms) while the env's inner wheel-slip loop tracks it every ECU period (2 ms) on the
+# ECU's own slip estimate (accelerometer + wheel-speed speed estimate). The env adds the
+# potential-based shaping term gamma Phi(s') - Phi(s), Phi = -(remaining ideal stopping
+# distance)/(ideal distance), with the algorithm's gamma (invariant optimal policies; the
+# distance terms still sum to -braking distance / ideal distance). Why these choices:
+# docs/results.md, "Learnable from scratch".
 # Hyperparameters in the RL Zoo's style (one block per algorithm; the block of `algo` is
 # used; keys checked against the SB3 constructor).
 algo: ppo
-total_timesteps: 150000     # PPO steps after the pre-training (which adds its own steps)
-n_envs: 64
-seed: 1                     # seed 0 gave 0.915 x Bosch overall and 7 % of the dry gap (docs/results.md)
+total_timesteps: 500000     # decisions (10 ms each), summed over the envs
+n_envs: 16
+seed: 0
 normalize_obs: true
 normalize_reward: true
 checkpoint_freq: 50000
 env:
-  action_mode: continuous
+  action_mode: slip_target
   tyre_model: random
   surface: random
   manoeuvre: random
   speed_range_kmh: [50, 90]
+  extra:
+    decision_period: 0.01   # [s] action held for 5 ECU periods
+    shaping: 1.0            # potential-based shaping weight
+    shaping_gamma: 1.0      # F = Phi(s') - Phi(s): invariant for the episode's total distance
+    slip_target_mid: 0.05   # log-scale target slip: a = -1, 0, 1 -> 0.01, 0.05, 0.25
+    reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock (docs/results.md)
 eval:
   freq: 50000
   episodes: 1
@@ -35,54 +37,48 @@ eval:
   surfaces: [dry, wet, snow]
   manoeuvres: [straight, turn]
 learner:
-  slip_features: true       # + ECU slip estimate omega r_nom / v_hat - 1 per wheel
-  speed_observer: true      # v_hat: accelerometer + wheel-speed observer (PolicyIO)
-  action: rate              # network output = the env's pressure-rate command
-  reward_shaping: 1.0       # speed potential -(v/v0)^2, training only
+  slip_features: false      # the env's observation already has the ECU slip estimates
+  speed_observer: false     # ... and the ECU speed estimate
+  action: rate              # identity: the network's output is the env's action
+  reward_shaping: 0.0       # (the older learner-side shaping; the env shapes now)
 pretrain:
-  steps: 400                # x 64 envs per DAgger round
-  iterations: 12
-  beta: 0.5
-  epochs: 20
-  batch_size: 2048
-  learning_rate: 1.0e-3
-  log_std: -1.6
+  method: none
 hyperparams:
   ppo:
     policy: MlpPolicy
-    n_steps: 64             # x 64 envs = 4096 steps per update
-    batch_size: 1024
-    n_epochs: 4
-    gamma: 0.98             # control period 2 ms: horizon ~0.1 s, a few wheel-slip cycles
+    n_steps: 256            # x 16 envs = 4096 decisions per update
+    batch_size: 512
+    n_epochs: 10
+    gamma: 0.95             # per 10 ms decision: horizon ~0.2 s, the wheel-slip dynamics
     gae_lambda: 0.95
-    learning_rate: 1.0e-5   # fine-tuning of the distilled policy
-    clip_range: 0.05
+    learning_rate: 3.0e-4
+    clip_range: 0.2
     ent_coef: 0.0
     policy_kwargs:
-      net_arch: [128, 128]
+      net_arch: [64, 64]
       activation_fn: tanh
-      log_std_init: -0.5
+      log_std_init: -1.0
   sac:
     policy: MlpPolicy
     learning_rate: 3.0e-4
-    buffer_size: 300000
+    buffer_size: 200000
     batch_size: 256
-    learning_starts: 5000
-    gamma: 0.98
+    learning_starts: 2000
+    gamma: 0.95
     tau: 0.01
-    train_freq: 4
-    gradient_steps: 2
+    train_freq: 4           # x 16 envs: one gradient step per 16 decisions
+    gradient_steps: 4
     policy_kwargs:
-      net_arch: [128, 128]
+      net_arch: [64, 64]
   td3:
     policy: MlpPolicy
     learning_rate: 1.0e-3
-    buffer_size: 300000
+    buffer_size: 200000
     batch_size: 256
-    learning_starts: 5000
-    gamma: 0.98
+    learning_starts: 2000
+    gamma: 0.95
     train_freq: 4
-    gradient_steps: 2
+    gradient_steps: 4
     noise_std: 0.2
     policy_kwargs:
-      net_arch: [128, 128]
+      net_arch: [64, 64]
