@@ -2,7 +2,7 @@
 
 Command line::
 
-    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|paper]
+    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|v0]
                             [--friction-scaling peak|curve|curve_file_sigma] [--turn-hand-wheel DEG]
                             [--ms-sigma-star explicit|implicit|kinematic] [--abs-config YAML]
                             [--dt SECONDS]
@@ -71,7 +71,12 @@ from abs_gym.params.surface import (
     check_friction_scaling,
 )
 from abs_gym.sim.controllers import BoschAbs
-from abs_gym.sim.scenarios import get_scenario, step_pressure
+from abs_gym.sim.scenarios import (
+    PEDAL_APPLY_TIME,
+    TURN_HAND_WHEEL_DEG,
+    get_scenario,
+    step_pressure,
+)
 from abs_gym.sim.simulator import DEFAULT_DT, Simulator, check_ecu_period
 
 MODELS = ("stretched_string", "modified_string", "contact_mass")
@@ -194,30 +199,50 @@ def _cases(quick: bool):
     return cases
 
 
+def _default_sigma_star() -> str:
+    from abs_gym.params.transient import default_transient
+
+    return default_transient().sigma_star
+
+
 PROFILES = {
     "default": {
-        "friction_scaling": "peak",
-        "turn_hand_wheel_deg": 90.0,
-        "ms_sigma_star": "explicit",
+        "friction_scaling": DEFAULT_FRICTION_SCALING,
+        "turn_hand_wheel_deg": TURN_HAND_WHEEL_DEG,
+        "pedal_apply_time_s": PEDAL_APPLY_TIME,
+        "ms_sigma_star": _default_sigma_star(),
         "abs_config": "bosch.yaml",
         "dt": DEFAULT_DT,
     },
-    "paper": {
-        "friction_scaling": "curve_file_sigma",
-        "turn_hand_wheel_deg": 20.0,
-        "ms_sigma_star": "kinematic",
-        "abs_config": "bosch_paper.yaml",
+    "v0": {
+        "friction_scaling": "peak",
+        "turn_hand_wheel_deg": 90.0,
+        "pedal_apply_time_s": 0.15,
+        "ms_sigma_star": "explicit",
+        "abs_config": "bosch_v0.yaml",
         "dt": DEFAULT_DT,
     },
 }
-"""Settings of the reproduction. ``default``: the package defaults (the literal readings: LMUX
-scaling, the paper's 90 deg hand-wheel, sigma* at the linear string's slip, configs/abs/bosch.yaml).
-``paper``: the readings under which the study's findings appear (docs/paper.md, "The paper
-profile"): the whole force-slip curve scaled with mu with the tyre file's relaxation lengths
-(``"curve_file_sigma"``), a mild turn (the paper's modified string and contact mass brake as far
-in its turn as straight), sigma* at the kinematic slip, and configs/abs/bosch_paper.yaml
-calibrated for them. The first paper profile (2026-12-12) used ``"curve"`` and
-configs/abs/bosch_paper_curve.yaml."""
+"""Settings of the reproduction. ``default``: the package defaults, the paper's system as best
+read (docs/paper.md, "The plant"). ``v0``: the first release's defaults (the literal readings:
+"peak" friction scaling, the paper's 90 deg hand-wheel, sigma* at the linear string's slip,
+configs/abs/bosch_v0.yaml with the fastest-wheel speed estimate), kept reproducible."""
+
+
+def study_scenarios(turn_hand_wheel_deg: float, pedal_apply_time_s: float) -> dict:
+    """``{"straight": Scenario, "turn": Scenario}`` of the study: the turn at
+    ``turn_hand_wheel_deg`` [deg] counter-clockwise, the driver's pressure ramp in
+    ``pedal_apply_time_s`` [s]; both validated."""
+    hw = turn_hand_wheel_deg
+    if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
+        raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
+    ta = pedal_apply_time_s
+    if isinstance(ta, bool) or not isinstance(ta, (int, float)) or not (0.0 < ta <= 2.0):
+        raise ConfigError(f"pedal_apply_time_s must be in (0, 2] s, got {ta!r}")
+    return {
+        "straight": get_scenario("straight", t_apply=float(ta)),
+        "turn": get_scenario("turn", hand_wheel=-math.radians(float(hw)), t_apply=float(ta)),
+    }
 
 
 def _abs_params(abs_config):
@@ -270,18 +295,18 @@ def run_study(
     abs_config=None,
     profile: str = "default",
     dt: float | None = None,
+    pedal_apply_time_s: float | None = None,
 ) -> dict:
     """Run the study; returns ``{"runs": {(scenario, model, surface, abs): Result}, "step":
     {model: Result}, "step_setup": dict, "quick": bool, "settings": dict}``.
 
-    ``profile``: ``"default"`` or ``"paper"`` (:data:`PROFILES`); the other arguments, when
-    given, override the profile's value:
-    ``friction_scaling``: ``"peak"`` (LMUX/LMUY only), ``"curve"`` (the whole force-slip curve
-    scales with mu, :func:`abs_gym.params.surface.curve_scaled_tyre` at the car's mean static
-    wheel load) or ``"curve_file_sigma"`` (as ``"curve"`` with the file's relaxation lengths);
-    see :mod:`abs_gym.params.surface`.
+    ``profile``: ``"default"`` (the package defaults) or ``"v0"`` (the first release's,
+    :data:`PROFILES`); the other arguments, when given, override the profile's value:
+    ``friction_scaling``: :data:`abs_gym.params.surface.FRICTION_SCALINGS` (module docstring
+    there).
     ``turn_hand_wheel_deg``: hand-wheel angle of the turn (counter-clockwise; the paper's 90 deg
     puts our car at 0.75 g, a milder angle approaches the paper's turn).
+    ``pedal_apply_time_s``: the driver's master-pressure ramp to 120 bar [s].
     ``ms_sigma_star``: ``TransientParams.sigma_star`` of the modified string.
     ``abs_config``: the Bosch ABS parameters (a file name in ``configs/abs/``, a path or a
     ``BoschAbsParams``).
@@ -294,14 +319,12 @@ def run_study(
     st = dict(PROFILES[profile])
     for k, v in (("friction_scaling", friction_scaling), ("turn_hand_wheel_deg",
                  turn_hand_wheel_deg), ("ms_sigma_star", ms_sigma_star),
-                 ("abs_config", abs_config), ("dt", dt)):  # fmt: skip
+                 ("abs_config", abs_config), ("dt", dt),
+                 ("pedal_apply_time_s", pedal_apply_time_s)):  # fmt: skip
         if v is not None:
             st[k] = v
     sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"], st["dt"])
-    hw = st["turn_hand_wheel_deg"]
-    if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
-        raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
-    turn = "turn" if hw == 90.0 else get_scenario("turn", hand_wheel=-math.radians(hw))
+    scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])
     ctrl = BoschAbs(_abs_params(st["abs_config"]))
     check_ecu_period(np.asarray(ctrl.packed, dtype=np.float64), st["dt"])
     cases = _cases(quick)
@@ -313,7 +336,7 @@ def run_study(
     bar = tqdm(total=total, desc="paper", unit="run", disable=not progress)
     for scen, mo, su, abs_on in cases:
         bar.set_postfix_str(f"{scen} {mo} {su} {'ABS' if abs_on else 'no ABS'}")
-        res = sims[su, mo].run(turn if scen == "turn" else scen, mo, su, ctrl if abs_on else None)
+        res = sims[su, mo].run(scens[scen], mo, su, ctrl if abs_on else None)
         if not keep_traces and not (scen == "turn" and su == "dry"):
             res.traces = {}
         runs[(scen, mo, su, abs_on)] = res
@@ -328,7 +351,7 @@ def run_study(
 
     d = {k: v.default for k, v in inspect.signature(step_pressure).parameters.items()}
     d.update(step_kw)
-    st["turn_hand_wheel_deg"] = float(hw)
+    st["turn_hand_wheel_deg"] = float(st["turn_hand_wheel_deg"])
     if not isinstance(st["abs_config"], (str, Path)):
         st["abs_config"] = "BoschAbsParams(...)"
     st["profile"] = profile
@@ -817,24 +840,33 @@ def main(argv=None) -> int:
         "--profile",
         choices=tuple(PROFILES),
         default="default",
-        help="'default' (package defaults) or 'paper' (curve_file_sigma friction, 20 deg turn, "
-        "kinematic sigma*, configs/abs/bosch_paper.yaml; docs/paper.md); the options below "
-        "override single settings of the profile",
+        help="'default' (the package defaults, docs/paper.md 'The plant') or 'v0' (the first "
+        "release's: peak friction scaling, 90 deg turn, explicit sigma*, configs/abs/"
+        "bosch_v0.yaml); the options below override single settings of the profile",
     )
     ap.add_argument(
         "--friction-scaling",
         choices=FRICTION_SCALINGS,
         default=None,
-        help="how a surface scales the tyre: 'peak' (LMUX/LMUY: the peak slip falls with mu), "
-        "'curve' (the whole force-slip curve scales with mu, relaxation lengths with it) or "
-        "'curve_file_sigma' (as 'curve', with the tyre file's relaxation lengths)",
+        help="how a surface scales the tyre: 'curve' (the whole force-slip curve scales with mu, "
+        "relaxation lengths with it, the carcass is the tyre's), 'peak' (LMUX/LMUY only: the "
+        "peak slip falls with mu) or 'curve_file_sigma' (as 'curve', with the file's "
+        "relaxation lengths and a carcass scaled with mu)",
     )
     ap.add_argument(
         "--turn-hand-wheel",
         type=float,
         default=None,
         metavar="DEG",
-        help="hand-wheel angle of the turn [deg] (default profile: 90, the paper's)",
+        help=f"hand-wheel angle of the turn [deg] (default {TURN_HAND_WHEEL_DEG:g}; the paper "
+        "prints 90, profile v0)",
+    )
+    ap.add_argument(
+        "--pedal-apply-time",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help=f"the driver's pressure ramp to 120 bar [s] (default {PEDAL_APPLY_TIME:g})",
     )
     ap.add_argument(
         "--ms-sigma-star",
@@ -866,6 +898,7 @@ def main(argv=None) -> int:
         abs_config=args.abs_config,
         profile=args.profile,
         dt=args.dt,
+        pedal_apply_time_s=args.pedal_apply_time,
     )
     tabs = tables(study)
     write_tables(tabs, out)
@@ -874,9 +907,11 @@ def main(argv=None) -> int:
         tm = out / "tables.md"
         note = (
             f"Settings: profile '{st['profile']}': friction scaling '{st['friction_scaling']}', "
-            f"turn hand-wheel {st['turn_hand_wheel_deg']:g} deg, modified string sigma* "
-            f"'{st['ms_sigma_star']}', ABS {st['abs_config']}, dt {st['dt'] * 1e3:g} ms (package "
-            "defaults: 'peak', 90 deg, 'explicit', bosch.yaml, 1 ms).\n\n"
+            f"turn hand-wheel {st['turn_hand_wheel_deg']:g} deg, pedal ramp "
+            f"{st['pedal_apply_time_s']:g} s, modified string sigma* '{st['ms_sigma_star']}', "
+            f"ABS {st['abs_config']}, dt {st['dt'] * 1e3:g} ms (package defaults: "
+            + ", ".join(str(v) for v in PROFILES["default"].values())
+            + ").\n\n"
         )
         tm.write_text(note + tm.read_text())
     figs = []

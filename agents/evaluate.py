@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from abs_gym.envs import ENV_ID
 from abs_gym.envs.core import SCORE_METRICS
 from abs_gym.errors import ConfigError
 
@@ -240,7 +241,7 @@ def evaluate_policy(
     import abs_gym  # noqa: F401  (registers the env ids)
 
     pol = resolve_policy(policy)
-    env = gym.make("abs_gym/AbsBraking-v0", **(env_kwargs or {}))
+    env = gym.make(ENV_ID, **(env_kwargs or {}))
     rows = []
     cases = list(suite)
     it = cases
@@ -460,7 +461,7 @@ def record_episode(policy: Any, case: Case, env_kwargs: dict | None = None) -> d
     pol = resolve_policy(policy)
     kw = dict(env_kwargs or {})
     kw.setdefault("action_mode", getattr(pol, "action_mode", "continuous"))
-    env = gym.make("abs_gym/AbsBraking-v0", **kw)
+    env = gym.make(ENV_ID, **kw)
     core = env.unwrapped.core
     h: dict[str, list] = {
         k: [] for k in ("t", "speed", "wheel_speed", "slip", "pressure", "X", "Y")

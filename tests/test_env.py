@@ -59,7 +59,7 @@ def test_spaces():
 
 
 def test_info_choice_plain_strings_and_reset_override():
-    env = gym.make("abs_gym/AbsBraking-v0", tyre_model="random", surface="random", speed=10.0)
+    env = gym.make("abs_gym/AbsBraking-v1", tyre_model="random", surface="random", speed=10.0)
     obs, info = env.reset(
         seed=3, options={"tyre_model": "contact_mass", "surface": "snow", "manoeuvre": "turn"}
     )
@@ -244,7 +244,7 @@ def test_render_rgb_array():
 
 def test_make_vec_returns_batched_env():
     venv = gym.make_vec(
-        "abs_gym/AbsBraking-v0", num_envs=3, vectorization_mode="vector_entry_point", **FAST
+        "abs_gym/AbsBraking-v1", num_envs=3, vectorization_mode="vector_entry_point", **FAST
     )
     assert isinstance(venv.unwrapped, AbsBrakingVectorEnv)
     obs, info = venv.reset(seed=0)

@@ -31,6 +31,12 @@ NOMPRES, INFLPRES = 220000.0, 260000.0
 PCF = {"PCFX1": 0.4, "PCFX2": -0.1, "PCFX3": 0.3, "PCFY1": -0.3, "PCFY2": 0.2, "PCFY3": -0.25}
 
 
+def _ld(p, fz):
+    from abs_gym.physics.magic_formula import mf_load_terms
+
+    return mf_load_terms(p, fz, 0.0, 1.0, 1.0)
+
+
 def _mf61(sample_tir, tmp_path, *, pcf=PCF, inflpres=INFLPRES, lfzo=None, name="mf61.tir"):
     """The sample's coefficients as an MF 6.1 file (FITTYP 61, no PTX/PTY) with a [STRUCTURAL]
     section (carcass stiffnesses and their PCF* terms) and the given inflation pressure."""
@@ -171,7 +177,7 @@ def test_contact_mass_carcass_follows_the_load(tyre, load):
     assert fxa == pytest.approx(fx, rel=1e-9)
     np.testing.assert_allclose(s, f0, rtol=1e-9, atol=1e-12)
     # damping in proportion (damp_residual * k at this load)
-    kc = tr._carcass(p, q, fz)
+    kc = tr._carcass(p, q, fz, _ld(p, fz))
     assert kc[0] == pytest.approx(float(cx_fz), rel=1e-13)
     assert kc[2] == pytest.approx(trp.damp_residual * float(cx_fz), rel=1e-13)
 
@@ -182,18 +188,23 @@ def test_contact_mass_carcass_constant_when_set_or_pac2002(tyre):
     given = type(trp)(**{**trp.__dict__, "k_cx": 2e5, "k_cy": 1e5})
     q = given.pack(tyre)
     assert q[tr.Q_K_LOAD] == 0.0
-    assert tr._carcass(tyre.pack(), q, 0.5 * FZ0) == (2e5, 1e5, q[tr.Q_C_CX], q[tr.Q_C_CY])
+    assert tr._carcass(tyre.pack(), q, 0.5 * FZ0, _ld(tyre.pack(), 0.5 * FZ0)) == (
+        2e5,
+        1e5,
+        q[tr.Q_C_CX],
+        q[tr.Q_C_CY],
+    )
     damped = type(trp)(**{**trp.__dict__, "c_cx": 300.0})
     q = damped.pack(tyre)
     assert q[tr.Q_K_LOAD] == 1.0 and q[tr.Q_C_LOAD] == 0.0
-    assert tr._carcass(tyre.pack(), q, 0.5 * FZ0)[2] == 300.0
+    assert tr._carcass(tyre.pack(), q, 0.5 * FZ0, _ld(tyre.pack(), 0.5 * FZ0))[2] == 300.0
 
 
 def test_load_dependent_carcass_floored(neutral):
     """A file whose carcass stiffness would turn negative at high load keeps a positive one."""
     t = neutral.with_overrides(PCFX2=-1.5)  # 1 - 1.5 dfz^2 < 0 for dfz > 0.82
     p, q = t.pack(), default_transient().pack(t)
-    kc = tr._carcass(p, q, 3.0 * FZ0)  # held at FZMAX = 10125 N: dfz = 1.09
+    kc = tr._carcass(p, q, 3.0 * FZ0, _ld(p, 3.0 * FZ0))  # held at FZMAX = 10125 N: dfz = 1.09
     assert kc[0] == pytest.approx(tr.CARCASS_MIN * q[tr.Q_K_CX]) and kc[0] > 0
     sk, _ = relaxation_lengths(t, 3.0 * FZ0)
     assert float(sk) > 0 and math.isfinite(float(sk))

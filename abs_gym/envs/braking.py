@@ -22,8 +22,8 @@ class AbsBrakingEnv(gym.Env):
     contact mass), brakes with a hydraulic modulator per wheel (inlet/outlet solenoid valves,
     switching delays, orifice-limited rates). Each episode starts at brake application: the
     driver has cruised at the initial speed (and, in the ``"turn"`` manoeuvre, turned the hand
-    wheel 90 deg counter-clockwise at 0.2 s and held it), then demands full braking through the
-    master cylinder (120 bar within 0.15 s). The agent cannot brake harder than the driver; it
+    wheel counter-clockwise at 0.2 s, by ``turn_hand_wheel_deg``, and held it), then demands full
+    braking through the master cylinder (120 bar within ``pedal_apply_time``). The agent cannot brake harder than the driver; it
     can only hold or release pressure, as a real ABS.
 
     ## Action Space
@@ -87,7 +87,7 @@ class AbsBrakingEnv(gym.Env):
     spent with slip below -0.5 while faster than 3 m/s), ``episode_return``.
 
     ## Arguments
-    ``gymnasium.make("abs_gym/AbsBraking-v0", **kwargs)``:
+    ``gymnasium.make("abs_gym/AbsBraking-v1", **kwargs)``:
 
     * ``action_mode``: ``"continuous"`` | ``"valve"``; ``channels``: 4 | 3;
     * ``tyre_model``: ``"stretched_string"`` | ``"modified_string"`` | ``"contact_mass"`` |
@@ -106,7 +106,11 @@ class AbsBrakingEnv(gym.Env):
     * ``parallel``: None (default: the batched env runs its rows under ``prange`` from 64 rows
       on, serially below), True or False;
     * ``vehicle``, ``tyre``, ``transient``, ``brakes``, ``abs_params``, ``dt``: plant
-      parameters (objects or YAML paths), defaults from ``configs/``.
+      parameters (objects or YAML paths), defaults from ``configs/``;
+    * ``friction_scaling``: how a surface scales the tyre, ``"curve"`` (default) | ``"peak"`` |
+      ``"curve_file_sigma"`` (:mod:`abs_gym.params.surface`);
+    * ``turn_hand_wheel_deg``, ``pedal_apply_time``: the driver of the manoeuvres (defaults
+      :data:`abs_gym.sim.scenarios.TURN_HAND_WHEEL_DEG`, ``PEDAL_APPLY_TIME``).
 
     ``reset(options={"tyre_model": ..., "surface": ..., "manoeuvre": ..., "speed": ...})``
     overrides the constructor's choice for that episode; ``info["tyre_model"]``,
@@ -114,7 +118,11 @@ class AbsBrakingEnv(gym.Env):
     from ``self.np_random`` (``reset(seed=...)``).
 
     ## Version History
-    * v0: initial release.
+    * v1: the "one plant" defaults (docs/paper.md, "The plant"): friction scaling ``"curve"``,
+      the recalibrated Bosch ABS (adaptive speed estimate, no slip guard in its phase-4 hold),
+      the modified string's sigma* at the kinematic slip, a 20 deg turn. Same kwargs as v0.
+    * v0: initial release; still registered (``abs_gym/AbsBraking-v0`` etc.) with the first
+      release's plant as kwargs (``abs_gym.envs.PLANT_V0``).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}

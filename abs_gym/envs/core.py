@@ -46,18 +46,28 @@ SCORE_METRICS = (
     "wheel_lock_time_s",
 )
 FINAL_FLAGS = ("stopped", "numerical_failure")
-def manoeuvre_scenarios(turn_hand_wheel_deg: float | None = None) -> dict[str, Scenario]:
+
+
+def manoeuvre_scenarios(
+    turn_hand_wheel_deg: float | None = None, pedal_apply_time: float | None = None
+) -> dict[str, Scenario]:
     """The env's manoeuvres as scenarios: ``"straight"`` and ``"turn"`` of
-    :mod:`abs_gym.sim.scenarios` (the turn with ``turn_hand_wheel_deg`` [deg] counter-clockwise,
-    default the scenario's own, :data:`abs_gym.sim.scenarios.TURN_HAND_WHEEL_DEG`)."""
-    if turn_hand_wheel_deg is None:
-        turn = get_scenario("turn")
-    else:
+    :mod:`abs_gym.sim.scenarios`, the turn with ``turn_hand_wheel_deg`` [deg] counter-clockwise
+    and both with the driver's pressure ramp ``pedal_apply_time`` [s] (None: the scenarios' own,
+    :data:`~abs_gym.sim.scenarios.TURN_HAND_WHEEL_DEG`, :data:`~abs_gym.sim.scenarios.PEDAL_APPLY_TIME`)."""
+    kw = {}
+    if pedal_apply_time is not None:
+        ta = pedal_apply_time
+        if isinstance(ta, bool) or not isinstance(ta, (int, float)) or not (0.0 < ta <= 2.0):
+            raise ConfigError(f"pedal_apply_time must be in (0, 2] s, got {ta!r}")
+        kw["t_apply"] = float(ta)
+    turn_kw = dict(kw)
+    if turn_hand_wheel_deg is not None:
         hw = turn_hand_wheel_deg
         if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
             raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
-        turn = get_scenario("turn", hand_wheel=-math.radians(float(hw)))
-    return {"straight": get_scenario("straight"), "turn": turn}
+        turn_kw["hand_wheel"] = -math.radians(float(hw))
+    return {"straight": get_scenario("straight", **kw), "turn": get_scenario("turn", **turn_kw)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,6 +137,7 @@ class BrakingCore:
         parallel: bool | None = None,
         friction_scaling: str = DEFAULT_FRICTION_SCALING,
         turn_hand_wheel_deg: float | None = None,
+        pedal_apply_time: float | None = None,
     ):
         if parallel not in (None, True, False):
             raise ConfigError(f"parallel must be None (auto), True or False, got {parallel!r}")
@@ -148,7 +159,7 @@ class BrakingCore:
         self.channels = int(channels)
         self.privileged = bool(privileged)
         self.options: OptionSet = parse_options(tyre_model, surface, manoeuvre, speed)
-        self.scenarios = manoeuvre_scenarios(turn_hand_wheel_deg)
+        self.scenarios = manoeuvre_scenarios(turn_hand_wheel_deg, pedal_apply_time)
         self.weights = _weights(reward_weights)
         from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
         from abs_gym.sim.simulator import _param

@@ -28,12 +28,13 @@ and the surface can change per episode:
   0.07 wet, 0.034 snow at 0.85/0.5/0.25); relaxation lengths and carcass are the file's (the
   three models again share one tyre). The default Bosch ABS over-slips past those low peaks on
   wet and snow (docs/paper.md).
-* ``"curve_file_sigma"``: the force-slip curve scales as in ``"curve"``, but the string models
-  keep the file's relaxation lengths (PAC2002's PTX/PTY of eqs 9-10 contain no friction term),
-  while the contact mass keeps the file's carcass. The string models' implied carcass stiffness
-  C_F/sigma then falls with mu (x0.68 / 0.40 / 0.20 on dry / wet / snow): the three models are
-  three different tyres on low friction. It was the first "paper profile" (2026-12-14) and is kept
-  for comparison only.
+* ``"curve_file_sigma"``: the force-slip curve scales as in ``"curve"``, but the relaxation
+  lengths are the file's on every surface (PAC2002's PTX/PTY of eqs 9-10 contain no friction
+  term); the carcass stiffness C_F/sigma -- of the string models implicitly, of the contact mass
+  explicitly (stiffness and damping) -- then scales with mu (x0.73 / 0.43 / 0.21 of the file's on
+  dry / wet / snow for this tyre), so the three models still share one tyre on each surface, but
+  its carcass changes with the road. (The first "paper profile" of 2026-12-14 kept the contact
+  mass on the file's carcass: three different tyres on low friction; no longer available.)
 
 Measured mu-slip curves lie between "peak" and "curve": Burckhardt's (``../shared/refdata/abs``)
 peak slips are 0.17 dry asphalt, 0.13 wet asphalt, 0.06 snow (mu 1.17/0.80/0.19).

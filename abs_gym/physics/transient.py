@@ -148,7 +148,14 @@ from abs_gym.physics.magic_formula import (
     mf_unloaded_radius,
     mf_vertical_stiffness,
 )
-from abs_gym.physics.tyre_layout import I_ALPMAX, I_ALPMIN, I_KPUMAX, I_KPUMIN, I_SURF_SIGMA
+from abs_gym.physics.tyre_layout import (
+    I_ALPMAX,
+    I_ALPMIN,
+    I_KPUMAX,
+    I_KPUMIN,
+    I_SURF_KEXP,
+    I_SURF_SIGMA,
+)
 
 __all__ = [
     "MODEL_CONTACT_MASS",
@@ -238,11 +245,12 @@ def _sigma_c(p, q, fz):
 
 
 @njit(cache=True)
-def _carcass(p, q, fz):
+def _carcass(p, q, fz, ld):
     """Contact mass carcass (k_cx, k_cy, c_cx, c_cy) at load ``fz``: the values of ``q``, or with
     ``q[Q_K_LOAD]`` the MF 6.1 file's load-dependent stiffnesses (``mf_carcass_stiffness``,
     floored at CARCASS_MIN times their FNOMIN values ``q[Q_K_C*]``) and, with ``q[Q_C_LOAD]``,
-    damping in the same proportion."""
+    damping in the same proportion; with the "curve_file_sigma" friction scaling times the
+    surface's slip-stiffness factors ``ld.ksx``, ``ld.ksy`` (stiffness and damping)."""
     kx = q[Q_K_CX]
     ky = q[Q_K_CY]
     cx = q[Q_C_CX]
@@ -256,6 +264,13 @@ def _carcass(p, q, fz):
         if q[Q_C_LOAD] > 0.5:
             cx *= rx
             cy *= ry
+    if p[I_SURF_KEXP] != 0.0 and p[I_SURF_SIGMA] < 0.5:
+        # "curve_file_sigma": the relaxation lengths stay the file's while the slip stiffness
+        # scales with mu, so the carcass C_F/sigma scales with it (as the strings' implied one)
+        kx *= ld.ksx
+        cx *= ld.ksx
+        ky *= ld.ksy
+        cy *= ld.ksy
     return kx, ky, cx, cy
 
 
@@ -563,7 +578,7 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
         fxc -= w * f0x
         fyc -= w * f0y
         mz -= w * m0z
-    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, _carcass(p, q, fz), fxc, fyc, ds)
+    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, _carcass(p, q, fz, ld), fxc, fyc, ds)
     return fxa, fya, mz, kt, at
 
 
@@ -698,7 +713,7 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     auw = abs(uw)
     vsy = vw  # eq (31)
     sc = _sigma_c(p, q, fz)
-    kc = _carcass(p, q, fz)
+    kc = _carcass(p, q, fz, ld)
     buf = np.empty(n * n + 4 * n)  # one scratch allocation: matrix, pivots, k1, y1, k2
     a = buf[: n * n].reshape((n, n))
     piv = buf[n * n : n * n + n]
@@ -880,7 +895,7 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
             fx, fy, _ = _mf(p, fz, kap, math.atan(tal), gamma, mu_x, mu_y, w)
             s[S_KAPPA_C] = kap
             s[S_ALPHA_C] = tal
-            kc = _carcass(p, q, fz)
+            kc = _carcass(p, q, fz, mf_load_terms(p, fz, gamma, mu_x, mu_y))
             s[S_U] = fx / kc[0]
             s[S_V] = fy / kc[1]
         return

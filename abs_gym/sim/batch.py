@@ -41,9 +41,9 @@ import numpy as np
 
 from abs_gym.errors import ConfigError
 from abs_gym.params.enums import TyreModel
+from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
 from abs_gym.physics.integrate import init_state, step_batch, step_batch_serial
-from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.sim.metrics import reference_path
 from abs_gym.sim.scenarios import PROGRAM_LEN, Scenario, get_scenario
 from abs_gym.sim.simulator import (
