@@ -547,7 +547,7 @@ def test_kernel_matches_plain_python_reference(qp, seed, variant):
         qp = replace(qp, vref_adaptive=False, slip_guard_phase_4=True)
     elif variant == "adaptive":
         qp = replace(qp, vref_adaptive=True, slip_guard_phase_4=False, vref_margin=0.7,
-                     vref_t_sync=0.03, vref_t_extrap=0.2)  # fmt: skip
+                     vref_t_sync=0.03, vref_t_extrap=0.2, slip_decel_ref=6.0)  # fmt: skip
     rng = np.random.default_rng(seed)
     qa = qp.pack()
     cs = np.zeros(K.ABS_N_STATE)

@@ -67,6 +67,10 @@ class BoschAbsParams:
         vref_t_sync: [s] shortest interval between two deceleration measurements.
         vref_t_extrap: [s] longest extrapolation without a synchronous instant; then the
             estimate follows the fastest wheel at ``vref_max_decel`` again.
+        slip_decel_ref: [m/s^2] 0 = off; else (with ``vref_adaptive``) the slip thresholds
+            lambda_1 and slip_guard are multiplied by the measured vehicle deceleration over
+            this value, clipped to [0.2, 1]: on low friction, where the force peak lies at a
+            smaller slip, the slip criteria act earlier (friction-adaptive thresholds).
     """
 
     decel_a: float
@@ -93,6 +97,7 @@ class BoschAbsParams:
     vref_margin: float = 1.0
     vref_t_sync: float = 0.05
     vref_t_extrap: float = 0.3
+    slip_decel_ref: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive(
@@ -125,6 +130,7 @@ class BoschAbsParams:
         require_range(self, "vref_margin", 0.0, 20.0)
         require_range(self, "vref_t_sync", 1.0e-3, 1.0, lo_open=False)
         require_range(self, "vref_t_extrap", 1.0e-3, 5.0)
+        require_range(self, "slip_decel_ref", 0.0, 20.0)
         require_range(self, "ecu_period", 1.0e-4, 0.02)
         require_range(self, "r_nominal", 0.15, 0.6)
         if self.accel_A <= self.accel_a:
@@ -197,6 +203,7 @@ class BoschAbsParams:
         q[ka.QA_VREF_MARGIN] = self.vref_margin
         q[ka.QA_VREF_T_SYNC] = self.vref_t_sync
         q[ka.QA_VREF_T_EXTRAP] = self.vref_t_extrap
+        q[ka.QA_SLIP_DECEL_REF] = self.slip_decel_ref
         return q
 
     @classmethod

@@ -96,7 +96,8 @@ QA_VREF_ADAPTIVE = 20  # 1: the speed estimate extrapolates at its measured dece
 QA_VREF_MARGIN = 21  # [m/s^2] added to the measured deceleration when extrapolating
 QA_VREF_T_SYNC = 22  # [s] shortest interval between two deceleration measurements
 QA_VREF_T_EXTRAP = 23  # [s] longest extrapolation before the estimate follows the wheels again
-QA_N = 24
+QA_SLIP_DECEL_REF = 24  # [m/s^2] > 0: slip thresholds scale with the measured deceleration / this
+QA_N = 25
 
 # ---- low-pass differentiator state ---------------------------------------------------------------
 LPD_X = 0  # previous input
@@ -181,9 +182,25 @@ def bosch_reset(cs, qa):
 
 
 @njit(cache=True)
+def _slip_factor(cs, qa):
+    """Factor on the slip thresholds lambda_1 and slip_guard: 1, or with ``slip_decel_ref`` > 0
+    the measured vehicle deceleration of the adaptive estimate over it, in [0.2, 1]."""
+    ref = qa[QA_SLIP_DECEL_REF]
+    if ref <= 0.0 or qa[QA_VREF_ADAPTIVE] < 0.5:
+        return 1.0
+    f = cs[CS_A_EST] / ref
+    if f > 1.0:
+        return 1.0
+    if f < 0.2:
+        return 0.2
+    return f
+
+
+@njit(cache=True)
 def _phase_update(cs, base, qa, dt, v, a, vveh, braking):
     """One ECU period of one channel's state machine; returns the valve command."""
     ph = int(cs[base + CH_PHASE])
+    sf = _slip_factor(cs, qa)
     new = ph
     if vveh < qa[QA_V_DEACTIVATE]:
         new = 0
@@ -197,7 +214,7 @@ def _phase_update(cs, base, qa, dt, v, a, vveh, braking):
             new = 2
     elif ph == 2:
         cs[base + CH_VREF] -= qa[QA_VREF_DECEL] * dt
-        if v < (1.0 - qa[QA_LAMBDA_1]) * cs[base + CH_VREF]:
+        if v < (1.0 - sf * qa[QA_LAMBDA_1]) * cs[base + CH_VREF]:
             new = 3
         elif cs[base + CH_T] + _EPS_T >= qa[QA_T_HOLD_2_MAX]:
             new = 7  # guard (not in the paper): stable wheel, resume with stepwise build-up
@@ -207,7 +224,7 @@ def _phase_update(cs, base, qa, dt, v, a, vveh, braking):
     elif (
         qa[QA_SLIP_GUARD] > 0.0
         and (ph != 4 or qa[QA_GUARD_PHASE_4] > 0.5)
-        and v < (1.0 - qa[QA_SLIP_GUARD]) * vveh
+        and v < (1.0 - sf * qa[QA_SLIP_GUARD]) * vveh
     ):
         new = 3  # slip guard (not in the paper), phases 5-7 (and 4): deep slip -> release
         cs[base + CH_CYCLES] += 1.0

@@ -63,10 +63,17 @@ class BoschAbsRef:
         self.alpha = [0.0] * 4
         self.alpha_sl = 0.0
 
+    def _slip_factor(self):
+        p = self.p
+        if p.slip_decel_ref <= 0.0 or not p.vref_adaptive:
+            return 1.0
+        return min(max(self.a_est / p.slip_decel_ref, 0.2), 1.0)
+
     def _channel(self, ch, v, a, v_est, braking):
         p = self.p
         T = self.T
         eps = 1e-9
+        sf = self._slip_factor()
         old = ch.phase
         new = old
         if v_est < p.v_deactivate:
@@ -80,7 +87,7 @@ class BoschAbsRef:
                 new = 2
         elif old == 2:
             ch.vref -= p.vref_decel * T
-            if v < (1.0 - p.lambda_1) * ch.vref:
+            if v < (1.0 - sf * p.lambda_1) * ch.vref:
                 new = 3
             elif ch.t + eps >= p.t_hold_2_max:
                 new = 7
@@ -90,7 +97,7 @@ class BoschAbsRef:
         elif (
             p.slip_guard > 0.0
             and (old != 4 or p.slip_guard_phase_4)
-            and v < (1.0 - p.slip_guard) * v_est
+            and v < (1.0 - sf * p.slip_guard) * v_est
         ):
             new = 3  # slip guard in phases 5-7 (and 4 with slip_guard_phase_4)
             ch.cycles += 1
