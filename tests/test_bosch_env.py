@@ -93,7 +93,7 @@ def test_env_takes_abs_params_as_object_or_yaml_path():
     from abs_gym.errors import ConfigError
     from abs_gym.params.abs import BoschAbsParams
 
-    path = config_path("abs", "bosch_paper.yaml")
+    path = config_path("abs", "bosch_v0.yaml")
     want = BoschAbsParams.from_yaml(path)
     for value in (str(path), path, want):
         env = AbsBrakingEnv(abs_params=value)

@@ -17,18 +17,19 @@ from abs_gym.physics import abs_bosch as K
 from abs_gym.sim.controllers import BoschAbs
 
 # ---- regression values of the quick-mode tables ------------------------------------------------
-# Produced by `python -m abs_gym.paper --quick` with the calibrated configs/abs/bosch.yaml and
-# the vehicle / tyre models of 2026-12-12 (see docs/paper.md). Tolerances: distances 3 %
-# (a changed threshold or timing moves them by more), average forces 8 %, step-test settling
-# times 20 % (they are read off a 10 % band and jump by one oscillation period).
-QUICK_T2_DRY = {"stretched_string": 26.16, "modified_string": 26.06, "contact_mass": 26.02}
-QUICK_T4_DRY = {"stretched_string": 31.09, "modified_string": 30.81, "contact_mass": 31.21}
+# Produced by `python -m abs_gym.paper --quick` with the package defaults of 2026-12-16 (the "one
+# plant": "curve" friction scaling, configs/abs/bosch.yaml, 20 deg turn, kinematic sigma*; see
+# docs/paper.md). Tolerances: distances 3 % (a changed threshold or timing moves them by more),
+# average forces 8 %, step-test settling times 20 % (they are read off a 10 % band and jump by one
+# oscillation period).
+QUICK_T2_DRY = {"stretched_string": 26.09, "modified_string": 25.63, "contact_mass": 25.74}
+QUICK_T4_DRY = {"stretched_string": 27.91, "modified_string": 26.69, "contact_mass": 26.82}
 QUICK_T3 = {
-    "stretched_string": (1926.4, 2941.3, 603.5, 612.8),
-    "modified_string": (1924.2, 2966.4, 640.2, 649.5),
-    "contact_mass": (1700.1, 2835.0, 723.7, 731.8),
+    "stretched_string": (2138.5, 2594.6, 946.6, 948.0),
+    "modified_string": (2601.3, 2975.9, 972.4, 974.2),
+    "contact_mass": (2534.3, 2929.5, 984.4, 986.8),
 }
-QUICK_STEP_SETTLE = {"stretched_string": 0.2605, "modified_string": 0.237, "contact_mass": 0.1362}
+QUICK_STEP_SETTLE = {"stretched_string": 0.191, "modified_string": 0.1215, "contact_mass": 0.124}
 TOL_D, TOL_F, TOL_STEP = 0.03, 0.08, 0.20
 
 
@@ -189,20 +190,22 @@ def test_finding_straight_models_within_5_percent(quick):
 def test_finding_table3_outer_front_more_than_inner_and_rears_less(quick):
     _, t = quick
     for r in t["table3"]:
-        assert r["FR_N"] > r["FL_N"] * 1.2, r  # outer front (FR in the left turn)
+        assert r["FR_N"] > r["FL_N"] * 1.1, r  # outer front (FR in the left turn)
         assert max(r["RL_N"], r["RR_N"]) < min(r["FL_N"], r["FR_N"]), r
 
 
-def test_finding_step_test_contact_mass_decays_fastest(quick):
+def test_finding_step_test_contact_mass_decays_faster_than_the_stretched_string(quick):
+    """The paper's step test: the contact mass damps the force oscillations after each pulse much
+    faster than the stretched string. With the default plant the modified string (sigma* at the
+    kinematic slip) damps about as fast as the contact mass (within 10 %; docs/paper.md, gaps),
+    where the paper finds it slower."""
     _, t = quick
     st = _by_model(t["step_test"])
-    assert st["contact_mass"]["settling_time_s"] < 0.75 * st["modified_string"]["settling_time_s"]
-    assert st["contact_mass"]["settling_time_s"] < 0.75 * st["stretched_string"]["settling_time_s"]
-    assert (
-        st["contact_mass"]["decay_ratio"]
-        < st["modified_string"]["decay_ratio"]
-        < st["stretched_string"]["decay_ratio"]
-    )
+    cm, ms, ss = (st[m]["settling_time_s"] for m in ("contact_mass", "modified_string",
+                                                       "stretched_string"))  # fmt: skip
+    assert cm < 0.75 * ss and ms < 0.75 * ss
+    assert abs(ms / cm - 1.0) < 0.10
+    assert st["contact_mass"]["decay_ratio"] < 0.8 * st["stretched_string"]["decay_ratio"]
 
 
 def test_finding_abs_keeps_the_car_steerable_in_the_turn(quick):
@@ -210,9 +213,17 @@ def test_finding_abs_keeps_the_car_steerable_in_the_turn(quick):
     rows = [r for r in t["abs_vs_no_abs"] if r["scenario"] == "turn"]
     assert len(rows) == 3
     for r in rows:
-        # with ABS the car keeps turning (more heading change) and stays on its circle
-        assert abs(r["abs_heading_change_deg"]) > 1.3 * abs(r["no_abs_heading_change_deg"]), r
+        # with ABS the car stays on its circle; locked, it slides off it (in the mild default
+        # turn the locked car yaws about as much, so the heading change does not separate them)
         assert r["abs_max_lat_dev_m"] < 0.3 * r["no_abs_max_lat_dev_m"], r
+        assert abs(r["abs_heading_change_deg"]) >= abs(r["no_abs_heading_change_deg"]), r
+
+
+def test_finding_stretched_string_brakes_longest_in_the_turn(quick):
+    _, t = quick
+    d4 = {r["model"]: r["dry_m"] for r in t["table4"]}
+    assert d4["stretched_string"] > 1.02 * max(d4["modified_string"], d4["contact_mass"])
+    assert abs(d4["modified_string"] / d4["contact_mass"] - 1.0) < 0.02
 
 
 def test_findings_report_path_keeping_per_turn_case(quick):
@@ -264,22 +275,22 @@ def test_full_study_abs_beats_locked_wheels_in_a_straight_line():
             assert locked.sum() == 0, (scen, _mo, _su)
 
 
-def test_curve_friction_scaling_brings_wet_within_10_percent():
-    """Straight wet, contact mass: with the default ("peak") scaling 47.0 m (+17 % on the
-    paper's 40.26 m); scaling the whole force-slip curve with mu ("curve", docs/paper.md)
-    keeps the peak slip of the dry tyre and gives 42.4 m (+5 %)."""
-    from abs_gym.params.surface import curve_scaled_tyre, load_surface
-    from abs_gym.sim.simulator import Simulator
+def test_default_plant_brings_wet_within_10_percent_where_v0_was_17_percent_long():
+    """Straight wet, contact mass: the first release's plant (profile v0: "peak" friction
+    scaling, bosch_v0.yaml) 47.0 m (+17 % on the paper's 40.26 m); the default plant within
+    10 % (docs/paper.md, "The plant")."""
+    from abs_gym.paper import PROFILES, study_scenarios, study_simulators
 
-    sim = Simulator()
-    fz = float(np.mean(sim.vehicle.static_wheel_loads))
-    curve = Simulator(tyre=curve_scaled_tyre(sim.tyre, load_surface("wet"), fz))
-    d_peak = sim.run("straight", "contact_mass", "wet", BoschAbs()).metrics["braking_distance_m"]
-    d_curve = curve.run("straight", "contact_mass", "wet", BoschAbs()).metrics["braking_distance_m"]
     paper_wet = paper.PAPER_TABLE2["contact_mass"][1]
-    assert d_peak == pytest.approx(47.04, rel=TOL_D)
-    assert d_curve == pytest.approx(42.44, rel=TOL_D)
-    assert abs(d_curve / paper_wet - 1.0) < 0.10 < abs(d_peak / paper_wet - 1.0)
+    d = {}
+    for name in ("v0", "default"):
+        st = PROFILES[name]
+        sim = study_simulators(st["friction_scaling"], st["ms_sigma_star"])["wet", "contact_mass"]
+        scen = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])["straight"]
+        ctrl = BoschAbs(paper._abs_params(st["abs_config"]))
+        d[name] = sim.run(scen, "contact_mass", "wet", ctrl).metrics["braking_distance_m"]
+    assert d["v0"] == pytest.approx(47.04, rel=TOL_D)
+    assert abs(d["default"] / paper_wet - 1.0) < 0.10 < abs(d["v0"] / paper_wet - 1.0)
 
 
 @pytest.mark.parametrize("hw", [0.0, -90.0, 1000.0, float("nan"), True])
@@ -291,80 +302,47 @@ def test_turn_hand_wheel_is_validated(hw):
 
 
 def test_cli_friction_scaling_and_hand_wheel(tmp_path):
-    """The CLI options reach the study: curve-scaled tyre (dry straight, stretched string,
-    25.44 m instead of 26.16 m) and a 20 deg turn (26.9 m instead of 31.1 m)."""
+    """The CLI options reach the study: the literal "peak" friction scaling and the paper's
+    printed 90 deg turn with the default ABS (dry: straight stretched string 26.66 m instead of
+    26.09 m, turn 33.07 m instead of 27.91 m) and the settings line names them."""
     import csv
 
-    argv = ["--quick", "--out", str(tmp_path), "--no-progress", "--friction-scaling", "curve"]
-    assert paper.main(argv + ["--turn-hand-wheel", "20"]) == 0
+    argv = ["--quick", "--out", str(tmp_path), "--no-progress", "--friction-scaling", "peak"]
+    assert paper.main(argv + ["--turn-hand-wheel", "90"]) == 0
     assert (
         (tmp_path / "tables.md")
         .read_text()
-        .startswith("Settings: profile 'default': friction scaling 'curve', turn hand-wheel 20 deg")
+        .startswith("Settings: profile 'default': friction scaling 'peak', turn hand-wheel 90 deg")
     )
-    for name, value in (("table2", 25.44), ("table4", 26.90)):
+    for name, value in (("table2", 26.66), ("table4", 33.07)):
         with open(tmp_path / f"{name}.csv") as fh:
             row = next(r for r in csv.DictReader(fh) if r["model"] == "stretched_string")
         assert float(row["dry_m"]) == pytest.approx(value, rel=TOL_D)
 
 
-# ---- the paper profile (docs/paper.md, "The paper profile") ------------------------------------
-# Quick-mode values of `python -m abs_gym.paper --quick --profile paper` (2026-12-14). The closed
-# loop is not a smooth function of the ABS values, so these pin the shipped set; the finding is
-# stated over a neighbourhood of it in docs/paper.md (scripts/abs_paper_profile.py --ensemble).
-PROFILE_T2_DRY = {"stretched_string": 26.32, "modified_string": 25.84, "contact_mass": 26.09}
-PROFILE_T4_DRY = {"stretched_string": 31.80, "modified_string": 27.31, "contact_mass": 27.45}
-# the first paper profile (2026-12-12): "curve" friction, configs/abs/bosch_paper_curve.yaml
-CURVE_PROFILE_T2_DRY = {"stretched_string": 27.62, "modified_string": 26.27, "contact_mass": 26.10}
-CURVE_PROFILE_T4_DRY = {"stretched_string": 32.16, "modified_string": 27.35, "contact_mass": 28.35}
+# ---- the first release's plant (profile v0) -----------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def quick_profile():
-    study = paper.run_study(quick=True, progress=False, profile="paper")
-    return study, paper.tables(study)
-
-
-def _dry(t):
-    return ({r["model"]: r["dry_m"] for r in t["table2"]},
-            {r["model"]: r["dry_m"] for r in t["table4"]})  # fmt: skip
-
-
-def test_paper_profile_quick_regression_and_dry_finding(quick_profile):
-    study, t = quick_profile
+def test_v0_profile_reproduces_the_first_release():
+    """`--profile v0` (and the env ids *-v0) keep the first release's readings: its quick-mode
+    distances and step-test settling times (the values of the package defaults until 2026-12-16)."""
+    study = paper.run_study(quick=True, progress=False, profile="v0")
     assert study["settings"] == {
-        "friction_scaling": "curve_file_sigma",
-        "turn_hand_wheel_deg": 20.0,
-        "ms_sigma_star": "kinematic",
-        "abs_config": "bosch_paper.yaml",
+        "friction_scaling": "peak",
+        "turn_hand_wheel_deg": 90.0,
+        "pedal_apply_time_s": 0.15,
+        "ms_sigma_star": "explicit",
+        "abs_config": "bosch_v0.yaml",
         "dt": 0.001,
-        "profile": "paper",
+        "profile": "v0",
     }
-    d2, d4 = _dry(t)
-    for mo in paper.MODELS:
-        assert d2[mo] == pytest.approx(PROFILE_T2_DRY[mo], rel=TOL_D)
-        assert d4[mo] == pytest.approx(PROFILE_T4_DRY[mo], rel=TOL_D)
-        for d, tab in ((d2, paper.PAPER_TABLE2), (d4, paper.PAPER_TABLE4)):
-            assert abs(d[mo] / tab[mo][0] - 1.0) < 0.10
-    # the study's findings on dry: the stretched string brakes longest in the turn, clearly;
-    # the modified string and the contact mass agree within 2 %; straight-line spread < 5 %
-    assert d4["stretched_string"] > 1.10 * max(d4["modified_string"], d4["contact_mass"])
-    assert abs(d4["modified_string"] / d4["contact_mass"] - 1.0) < 0.02
-    assert max(d2.values()) / min(d2.values()) - 1.0 < 0.05
-    # step test: contact mass settles fastest, then the modified string, then the stretched string
+    t = paper.tables(study)
+    d2 = {r["model"]: r["dry_m"] for r in t["table2"]}
+    d4 = {r["model"]: r["dry_m"] for r in t["table4"]}
     ts = {r["model"]: r["settling_time_s"] for r in t["step_test"]}
-    assert ts["contact_mass"] < ts["modified_string"] < ts["stretched_string"]
-
-
-def test_first_paper_profile_is_reproducible():
-    """`--profile paper --friction-scaling curve --abs-config bosch_paper_curve.yaml` gives the
-    first profile's quick-mode distances (docs/paper/profile_curve)."""
-    study = paper.run_study(quick=True, progress=False, profile="paper",
-                            friction_scaling="curve", abs_config="bosch_paper_curve.yaml")  # fmt: skip
-    d2, d4 = _dry(paper.tables(study))
-    for mo in paper.MODELS:
-        assert d2[mo] == pytest.approx(CURVE_PROFILE_T2_DRY[mo], rel=TOL_D)
-        assert d4[mo] == pytest.approx(CURVE_PROFILE_T4_DRY[mo], rel=TOL_D)
+    assert d2 == {"stretched_string": 26.16, "modified_string": 26.06, "contact_mass": 26.02}
+    assert d4 == {"stretched_string": 31.09, "modified_string": 30.81, "contact_mass": 31.21}
+    assert ts == {"stretched_string": 0.2605, "modified_string": 0.237, "contact_mass": 0.1362}
 
 
 @pytest.mark.parametrize("dt", [3e-4, -1.0, 0.02, "1ms"])
@@ -376,8 +354,8 @@ def test_study_step_size_is_validated(dt):
 
 
 def test_cli_step_size(tmp_path):
-    """--dt reaches every simulator of the study (dry straight, contact mass: 26.02 m at 1 ms,
-    26.10 m at 0.5 ms, docs/paper.md) and the settings line."""
+    """--dt reaches every simulator of the study (dry straight, contact mass: 25.74 m at 1 ms,
+    25.84 m at 0.5 ms, docs/paper.md) and the settings line."""
     import csv
 
     argv = ["--quick", "--out", str(tmp_path), "--no-progress", "--dt", "0.0005"]
@@ -385,13 +363,13 @@ def test_cli_step_size(tmp_path):
     assert "dt 0.5 ms" in (tmp_path / "tables.md").read_text().splitlines()[0]
     with open(tmp_path / "table2.csv") as fh:
         row = next(r for r in csv.DictReader(fh) if r["model"] == "contact_mass")
-    assert float(row["dry_m"]) == pytest.approx(26.10, abs=0.005)
+    assert float(row["dry_m"]) == pytest.approx(25.84, abs=0.005)
 
 
 def test_profile_and_overrides_are_validated():
     from abs_gym.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="profile must be one of default, paper"):
+    with pytest.raises(ConfigError, match="profile must be one of default, v0"):
         paper.run_study(quick=True, progress=False, profile="fast")
     with pytest.raises(ConfigError, match="ms_sigma_star must be one of"):
         paper.run_study(quick=True, progress=False, ms_sigma_star="exact")

@@ -177,21 +177,40 @@ def test_curve_scaling_with_the_files_relaxation_lengths(name):
         curve_scaled_tyre(tp, s, fz, relaxation="road")
 
 
-def test_study_simulators_curve_file_sigma():
-    """The study's "curve_file_sigma" simulators: the contact mass gets the file tyre's carcass
-    (the same contact-mass tyre as "curve"), the string models the file's relaxation lengths."""
+def test_study_simulators_share_one_tyre_and_set_the_modified_strings_closure():
+    """The study's simulators: one tyre file for every model and surface (the surface scales it
+    inside the kernels), the friction scaling in the packed tyre, sigma* only for the modified
+    string."""
     from abs_gym.paper import study_simulators
+    from abs_gym.physics import tyre_layout as L
 
     sf = study_simulators("curve_file_sigma", "kinematic")
-    sc = study_simulators("curve", "kinematic")
     for su in TABLE_1:
-        a, b = sf[su, "contact_mass"], sc[su, "contact_mass"]
-        np.testing.assert_allclose(a.transient.carcass(a.tyre), b.transient.carcass(b.tyre),
-                                   rtol=1e-12)  # fmt: skip
         m = sf[su, "modified_string"]
         assert m.transient.sigma_star == "kinematic"
-        assert m.tyre.coefficients["LSGKP"] == default_tyre().coefficients["LSGKP"]
-        assert sf[su, "stretched_string"].transient.sigma_star == "explicit"
+        assert m.tyre == sf[su, "contact_mass"].tyre == default_tyre()
+        assert m.p[L.I_SURF_KEXP] == 1.0 and m.p[L.I_SURF_SIGMA] == 0.0
+
+
+@pytest.mark.parametrize("fz", [2400.0, 4850.0])
+def test_curve_file_sigma_scales_the_contact_mass_carcass_with_mu(fz):
+    """ "curve_file_sigma": the contact mass's carcass (stiffness and damping) times the wheel's
+    multiplier, as the strings' implied C_F/sigma with the file's relaxation lengths; "curve" and
+    "peak" keep the file's carcass."""
+    from abs_gym.params.surface import packed_for_scaling
+    from abs_gym.params.transient import default_transient
+    from abs_gym.physics import magic_formula as mf
+    from abs_gym.physics import transient as tr
+
+    tp = default_tyre()
+    q = default_transient().pack(tp)
+    mx, my = friction_scale(tp, load_surface("snow"), fz, "curve")
+    base = np.array(tr._carcass(tp.pack(), q, fz, mf.mf_load_terms(tp.pack(), fz, 0.0, mx, my)))
+    for scaling, fac in (("curve_file_sigma", (mx, my, mx, my)), ("curve", (1, 1, 1, 1)),
+                         ("peak", (1, 1, 1, 1))):  # fmt: skip
+        p = packed_for_scaling(tp.pack(), scaling)
+        kc = np.array(tr._carcass(p, q, fz, mf.mf_load_terms(p, fz, 0.0, mx, my)))
+        np.testing.assert_allclose(kc, base * np.array(fac), rtol=1e-12)
 
 
 def test_curve_scaling_option_is_validated():

@@ -62,7 +62,7 @@ MU_MAX = 1.5
 FRICTION_SCALINGS = ("curve", "peak", "curve_file_sigma")
 """How a surface scales the Magic Formula: see the module docstring (the first is the default)."""
 
-DEFAULT_FRICTION_SCALING = "peak"
+DEFAULT_FRICTION_SCALING = "curve"
 
 _SCALING_SLOTS = {"peak": (0.0, 0.0), "curve": (1.0, 1.0), "curve_file_sigma": (1.0, 0.0)}
 

@@ -34,7 +34,7 @@ from abs_gym.params import loading
 
 KMH = 1.0 / 3.6
 BAR = 1.0e5
-TURN_HAND_WHEEL_DEG = 90.0
+TURN_HAND_WHEEL_DEG = 20.0
 """Hand-wheel angle [deg, counter-clockwise] of the ``"turn"`` scenario (module docstring)."""
 PEDAL_APPLY_TIME = 0.15
 """[s] the driver's master-pressure ramp from 0 to ``p_brake`` in the emergency stops."""

@@ -8,37 +8,30 @@
 # Conversions used in the comments: g = 9.81 m/s^2; wheel peripheral <-> angular acceleration
 # with r_nominal = 0.334 m: 1 g peripheral = 29.4 rad/s^2.
 
-# ==== Calibration against the paper's Tables 2 and 4 (issue 4, 2026-12-12) ===================
+# ==== Calibration for the package's plant (2026-12-16; docs/paper.md, "The plant") ============
 # One parameter set for all tyre models and surfaces (paper: "The ABS parameters ... were kept
-# the same for all the tyre models"). Method, with the tools in scripts/ (abs_diag.py traces the
-# controller's phases; abs_sweep.py random search; abs_coord.py coordinate descent):
-#   (1) 45 random sets on the 'straight' stop, objective = mean |distance / paper Table 2 - 1|
-#       over 3 models x 3 surfaces (+ 0.2 per second of locked wheel above 3 m/s);
-#   (2) two coordinate-descent passes from the best random set on 'straight';
-#   (3) two more passes on 'straight' + 'turn' (Tables 2 and 4, 18 cells).
-# Braking distance [m], stretched string / modified string / contact mass (paper in brackets):
-#   before (-a 120, +a 15, +A 150, lambda_1 0.1, t_apply 30, t_hold_6 20 ms, pulse 4/30 ms):
-#     straight dry 33.9/30.7/27.1  wet 62.9/65.7/47.1  snow 103.3/106.4/95.1
-#   after (the values below, vehicle/tyre code of 2026-12-12 16:30):
-#     straight dry 26.2/26.1/26.0 (25.8/25.2/25.3) wet 48.1/47.1/47.0 (41.3/40.2/40.3)
-#              snow 99.2/99.9/97.8 (82.8/82.5/82.3)
-#     turn     dry 31.1/30.8/31.2 (29.4/25.5/25.6) wet 50.9/50.5/50.3 (49.1/42.9/42.9)
-#              snow 111.2/109.7/109.4 (96.7/89.0/88.9)
-#   Neighbours of the optimum (score = mean |rel. difference| over the 18 cells, optimum 0.148):
-#   +A 80: 0.173; t_apply 70 ms: 0.157; pause 50 ms: 0.153; t_hold_6 60 ms: 0.165; guard 0.25:
-#   0.152; +a 60 with +A 120: 0.197; guard 0.15 with +a 5, V_Ref 0.3 g (step 2's optimum): 0.19.
-#   A finer pass (each value moved by 10-25 %) gave 0.145-0.182, no systematic gain; single cells
-#   scatter by up to ~10 % (docs/paper.md, "Sensitivity").
-# What the search taught (traces): the losses are under-braking after each release, not
-# over-braking. A release ends at alpha > 0 (paper) but the 15 Hz filter (~10 ms lag), the ECU
-# period and the 3-4 ms valve delays add ~15 ms of release at ~1300 bar/s, so each cycle drops
-# 15-25 bar too far; every extra release costs distance. Hence a high -a (fewer releases
-# triggered by the 15 Hz wheel/tyre mode, +-140 rad/s^2 at small slip), a long phase-4 hold with
-# a moderate +A (most of the re-apply happens in phase 5 at the full rate while the wheel still
-# re-accelerates strongly), and a slip guard that catches the slow creep into lock on snow.
-# A lower guard (0.1) or a speed estimate allowed to rise faster (so that the guard acts
-# earlier) made every surface worse (more releases). A least speed difference for the slip
-# criteria (tried: 0.5-1.5 m/s) did not change the low-speed oscillation (docs/paper.md).
+# the same for all the tyre models"), searched for the default plant: friction scaling "curve",
+# sigma* at the kinematic slip, the 20 deg turn, the 0.15 s pedal ramp. Method
+# (`python -m studies.plant_calibration search`): ~300 random sets, half uniform over the search
+# space, half within +-15 % of the best so far; objective = mean |distance / paper - 1| over the 18
+# cells of Tables 2 and 4 + |mean signed difference| + penalties beyond +-10 % and +-5 % per cell,
+# for the study's findings (stretched string longest in the turn, modified string and contact
+# mass within 2 %, straight-line spread < 5 %) and for a Bosch ABS efficiency (ideal / actual
+# straight distance) below 0.86 dry, 0.89 wet and snow. The set below is the best one meeting
+# all 18 cells within +-10 % and those efficiencies; values rounded to 4 digits. The first
+# release's set (calibrated on the "peak" plant, fastest-wheel estimate, guard in phase 4) is
+# configs/abs/bosch_v0.yaml, with the experiments behind each value; the rationale of each key
+# below is that file's, only the numbers moved.
+# Braking distance [m] with this set, stretched string / modified string / contact mass (paper):
+#   straight dry 26.09/25.63/25.74 (25.82/25.21/25.29)  wet 42.67/42.10/42.11 (41.33/40.16/40.26)
+#            snow 83.88/83.95/83.94 (82.83/82.46/82.27)
+#   turn     dry 28.02/26.69/26.82 (29.44/25.50/25.55)  wet 45.31/44.21/44.07 (49.12/42.86/42.87)
+#            snow 94.03/93.15/93.29 (96.65/89.01/88.87)
+# (values of the unrounded search point; docs/paper/tables.md has the shipped set's.)
+# What moved against bosch_v0.yaml: a much higher -a (204 vs 150 rad/s^2: the wheel-tyre mode
+# at small slip no longer ends phase 7 early, the slip guard does the releases past the peak),
+# a smaller lambda_1 (0.040 vs 0.08: the first release comes sooner after -a), a longer phase-4
+# hold (64 vs 50 ms) with the guard excluded from it, a shorter pulse pause (24 vs 40 ms).
 # ===============================================================================================
 
 # ---- wheel angular acceleration thresholds [rad/s^2] (paper: angular, not peripheral) --------
@@ -69,48 +62,54 @@
 #                                 vehicle model's next revision)
 #       -a = 160, slip_guard 0.2: 27.4 / 48.6 / 119.8, no lock
 # 120 rad/s^2 = 4.1 g peripheral. To be re-checked whenever the vehicle model changes.
-# Calibrated (see the block above): 150 rad/s^2 = 5.1 g peripheral, above the +-140 rad/s^2 of
+# bosch_v0.yaml calibrated (see the block above): 150 rad/s^2 = 5.1 g peripheral, above the +-140 rad/s^2 of
 # the wheel/tyre mode after filtering; the value before the calibration was 120.
-decel_a: 150.0
+# This calibration: 204.1 rad/s^2 (6.9 g peripheral).
+decel_a: 204.1
 # +a marks the return of the wheel to the stable part of the mu-slip curve ("slightly
 # underbraked", Bosch handbook): a small positive acceleration, 15 rad/s^2 = 0.5 g peripheral.
-# Calibrated: 40 rad/s^2 (1.4 g peripheral): phase 6 ends as soon as the re-acceleration has
+# bosch_v0.yaml calibrated: 40 rad/s^2 (1.4 g peripheral): phase 6 ends as soon as the re-acceleration has
 # mostly died away (the wheel is close to the vehicle speed, still underbraked), so the pulse
 # train starts early; 15 before the calibration.
-accel_a: 40.0
+# This calibration: 17.3 rad/s^2.
+accel_a: 17.30
 # +A is "a relatively high threshold" (Bosch handbook): the wheel is re-accelerating strongly
 # because the brake is far underbraked; ~10 x +a as in the usual reading of the Bosch cycle.
 # A front wheel held at ~30 bar after a release on dry asphalt re-accelerates at
 # (mu Fz r - T_b)/I_w ~ (1.0*4000*0.334 - 700)/1.7 ~ 370 rad/s^2, on snow ~100-150 rad/s^2,
 # so phase 5 occurs on high friction and is skipped (4 -> 5 -> 6 at once) on low friction.
-# Calibrated: 100 rad/s^2 (3.4 g, 2.5 x +a): phase 5 (fast re-apply) is used on dry and wet;
+# bosch_v0.yaml calibrated: 100 rad/s^2 (3.4 g, 2.5 x +a): phase 5 (fast re-apply) is used on dry and wet;
 # 150 before the calibration.
-accel_A: 100.0
+# This calibration: 125.8 rad/s^2.
+accel_A: 125.8
 
 # ---- slip threshold ---------------------------------------------------------------------------
 # lambda_1 as a fraction of V_Ref. The PAC2002 sample tyre peaks at kappa = -0.15 at nominal
 # load (refdata anchor); the release must start before the peak is passed by much, allowing for
 # ~10 ms of valve delay and filter lag: 0.10 (Bosch handbook: optimum slip 8-25 %, depending
-# on the surface). Calibrated: 0.08 (0.10 before); the low-friction peaks of the scaled tyre
+# on the surface). bosch_v0.yaml calibrated: 0.08 (0.10 before); the low-friction peaks of the scaled tyre
 # lie at 4-6 % slip (wet, snow).
-lambda_1: 0.08
+# This calibration: 0.040.
+lambda_1: 0.03977
 # V_Ref falls at a preset deceleration from the start of phase 2 (paper). 0.6 g: between the
 # decelerations reachable on snow (~0.3 g) and dry asphalt (~1 g), so V_Ref overestimates the
 # vehicle speed on dry (earlier, safe release) and underestimates it on snow (deeper slip,
 # which snow tolerates).
-# Kept by the calibration (0.3 g was within 1 % on the objective).
+# Kept by both calibrations (bosch_v0: 0.3 g was within 1 % on the objective).
 vref_decel: 5.886
 
 # ---- timings ---------------------------------------------------------------------------------
 # Phase 4 "apply delay": long enough for the wheel to reach its re-acceleration peak after the
 # release (wheel-spin time constant I_w/(r^2 dFx/dv) ~ 10-30 ms), short against the 80-200 ms
 # of one control cycle (5-12 cycles/s: BMW E38 ABS description; Saab: up to 12 cycles/s).
-# Calibrated: 50 ms (half a control cycle): the wheel completes its re-acceleration first, so
+# bosch_v0.yaml calibrated: 50 ms (half a control cycle): the wheel completes its re-acceleration first, so
 # that phase 5 starts from a known +A crossing; 30 ms before the calibration.
-t_apply_delay_ms: 50.0
+# This calibration: 64 ms.
+t_apply_delay_ms: 64.24
 # Phase 6 hold: shorter than phase 4, the wheel is near the stable range already.
-# Calibrated: 40 ms; 20 ms before the calibration.
-t_hold_6_ms: 40.0
+# bosch_v0.yaml calibrated: 40 ms; 20 ms before the calibration.
+# This calibration: 36 ms.
+t_hold_6_ms: 36.28
 # Phase 7 pulse train: on high friction "the subsequent pressure rise must be 5 to 10 times
 # slower than in the initial braking phase" (Bosch handbook, "Typical control cycles").
 # 4 ms apply / 30 ms hold = duty cycle 0.12; with the modulator's 4 ms opening and 3 ms closing
@@ -121,10 +120,11 @@ t_hold_6_ms: 40.0
 #   t_pulse 6 ms: 41.8/76.2/124.8 | 38.0/68.2/105.0 | 27.8/47.9/97.6
 #   t_pulse 4 ms: 33.9/62.9/103.3 | 30.7/65.7/106.4 | 27.1/47.1/95.1
 # (quarter car: 0.84/0.86/0.93 -> 0.85/0.88/0.90 ABS efficiency).
-# Calibrated: 6 ms apply / 40 ms hold (duty 0.13, ~1/9 of the full build-up rate, inside the
+# bosch_v0.yaml calibrated: 6 ms apply / 40 ms hold (duty 0.13, ~1/9 of the full build-up rate, inside the
 # handbook's 5-10x slower range); 4/30 ms before the calibration.
-t_pulse_ms: 6.0
-t_pause_ms: 40.0
+# This calibration: 3.9 ms apply (two ECU periods) / 24 ms hold.
+t_pulse_ms: 3.907
+t_pause_ms: 24.00
 
 # ---- ECU -------------------------------------------------------------------------------------
 # ECU period 2 ms. Production ABS ECUs ran 5-10 ms loops (7-10 ms is the figure usually quoted);
@@ -174,5 +174,21 @@ t_hold_2_max_ms: 100.0
 # the -a checks above). Production cycles for low friction also use a slip criterion after the
 # release (the Bosch handbook's low-mu cycle, as recalled; not re-checked here). 0.2 = twice
 # lambda_1: it only acts when the wheel is far past the friction peak. 0 = the paper's cycle.
-# Kept by the calibration (0.15 and 0.25 were worse, 0.1 much worse: more releases).
-slip_guard: 0.2
+# (bosch_v0.yaml: 0.2, kept by its calibration; 0.1 was much worse there.)
+slip_guard: 0.1959
+# The first release's guard also acted in the phase-4 hold after a release, so a wheel still
+# recovering was released again (44-75 % of the front pressure per release, 72 re-releases on the
+# snow rear channel in one stop: the review of issue 10); here it acts in phases 5-7 only.
+slip_guard_phase_4: false
+
+# ---- the vehicle-speed estimate, adaptive mode (off) -------------------------------------------
+# vref_adaptive extrapolates the vehicle speed at its measured deceleration while all wheels slip
+# (abs_gym.physics.abs_bosch._speed_estimate). With this calibration the fixed slopes above
+# (fastest wheel, -1.2 g / +0.5 g) brake as well: the search's best sets with the adaptive estimate
+# were no better (docs/paper.md). The values below are used when it is switched on.
+vref_adaptive: false
+vref_margin: 1.188
+vref_t_sync_ms: 50.0
+vref_t_extrap_ms: 300.0
+# Slip thresholds scaled with the measured deceleration (needs vref_adaptive): off.
+slip_decel_ref: 0.0

@@ -71,4 +71,7 @@ damp_vlow: 0.001
 # force, "the relaxation length varies with tyre slip" read as the current slip; at low speed a
 # small slip velocity is a large slip, so sigma* shrinks and the wheel-tyre mode is damped by the
 # contact: the modified string then behaves like the contact mass at low speed (docs/paper.md).
-sigma_star: explicit
+# Default since 2026-12-16 ("one plant", docs/paper.md): the paper's modified string "reduces the
+# relaxation length at a higher level of slip"; with the explicit closure the modified string keeps
+# the stretched string's low-speed oscillation (the first release's reading, profile v0).
+sigma_star: kinematic
