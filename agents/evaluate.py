@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from abs_gym.envs import ENV_ID
 from abs_gym.envs.core import SCORE_METRICS
 from abs_gym.errors import ConfigError
 
@@ -245,7 +246,7 @@ def evaluate_policy(
     pol = resolve_policy(policy)
     kw = dict(getattr(pol, "env_kwargs", None) or {})
     kw.update(env_kwargs or {})
-    env = gym.make("abs_gym/AbsBraking-v0", **kw)
+    env = gym.make(ENV_ID, **kw)
     rows = []
     cases = list(suite)
     it = cases
@@ -466,7 +467,7 @@ def record_episode(policy: Any, case: Case, env_kwargs: dict | None = None) -> d
     kw = dict(getattr(pol, "env_kwargs", None) or {})
     kw.update(env_kwargs or {})
     kw.setdefault("action_mode", getattr(pol, "action_mode", "continuous"))
-    env = gym.make("abs_gym/AbsBraking-v0", **kw)
+    env = gym.make(ENV_ID, **kw)
     core = env.unwrapped.core
     h: dict[str, list] = {
         k: [] for k in ("t", "speed", "wheel_speed", "slip", "pressure", "X", "Y")
