@@ -38,7 +38,7 @@ class AbsBrakingEnv(gym.Env):
     | ``"pressure_rate"`` (alias ``"continuous"``) | -1 full release .. +1 full apply | hold the pressure | commanded caliper pressure rate as a fraction of the orifice limit (a proportional valve, lag ``tau_continuous``) |
     | ``"pressure_target"`` | target ``p* = p_max (a + 1)/2``, ``p_max = pressure_target_max_bar`` (160 bar) | ``p* = 80 bar`` | the modulator tracks ``p*`` on the measured caliper pressure: rate command ``clip((p* - p)/4 bar, -1, 1)``; never above the master pressure |
     | ``"slip_target"`` | target slip ``k* = -slip_target_max (a + 1)/2`` (linear, 0 .. -0.25); with ``slip_target_mid=m``: ``k* = -m (slip_target_max/m)^a`` (log scale) | ``k* = -0.125`` (log: ``-m``) | an inner wheel-slip loop drives each wheel to ``k*``: rate command ``clip(slip_gain min(1, v_hat/slip_gain_speed) (k - k*), -1, 1)`` (gain 10 per unit slip, falling below 20 m/s because the slip dynamics speed up as 1/v), full apply below 7 km/h; ``k`` is the ECU's slip estimate (``slip_source="estimate"``, default) or the true slip (``"true"``, idealised studies) |
-    | ``"residual"`` | correction ``u = clip(c_Bosch + residual_scale a, -1, 1)`` | the Bosch ABS's command | the paper's 8-phase ABS (its own speed estimate, abs_bosch.py) runs in the kernel; its valve command -1/0/+1 plus the bounded learned correction is sent as a pressure rate (no solenoid delays, so a = 0 brakes within 1 % of the valve-mode Bosch baseline) |
+    | ``"residual"`` | correction ``u = clip(c_Bosch + residual_scale a, -1, 1)`` | the Bosch ABS's command | the paper's 8-phase ABS (its own speed estimate, abs_bosch.py) runs in the kernel; its valve command -1/0/+1 plus the bounded learned correction is sent as a pressure rate (no solenoid delays, so a = 0 brakes within 2 % of the valve-mode Bosch baseline) |
 
     ``channels=4``: FL, FR, RL, RR; ``channels=3``: FL, FR and one rear channel driving both rear
     wheels (select-low hardware). The driver demands full braking (120 bar); no mode brakes
@@ -76,7 +76,7 @@ class AbsBrakingEnv(gym.Env):
     longitudinal acceleration and is pulled up towards the fastest wheel's speed (each wheel's
     ``omega r_nom`` corrected by the yaw rate for its lateral position) with gain 20 1/s, at
     most 0.2 m/s^2 (a wheel overshooting the car's speed must not drag it up), and pulled
-    towards (also down to) a wheel braked below 6 bar, which rolls free. So it holds when all
+    towards (also down to) a wheel braked below 2 bar, which rolls free. So it holds when all
     four wheels slip together (wet, snow), where index 17 reads low by about the slip. Slip
     estimate: ``omega r_nom / (v_hat - r y_wheel) - 1``. The Bosch baseline keeps its own
     estimate (the paper's, index 17's law).

@@ -33,7 +33,7 @@ P_BAND = 4.0e5  # [Pa] "pressure_target": pressure error of a full-rate command
 V_LOW = 7.0 / 3.6  # [m/s] inner loops apply fully below this estimated speed (Bosch: 7 km/h)
 OBS_GAIN = 20.0  # [1/s] speed estimate's pull towards the fastest wheel
 OBS_AMAX = 0.2  # [m/s^2] ... at most this fast (0.02 g)
-OBS_PFREE = 6.0e5  # [Pa] a wheel braked below 6 bar rolls free: a two-sided speed reference
+OBS_PFREE = 2.0e5  # [Pa] a wheel braked below 2 bar rolls free: a two-sided speed reference
 # Below this many rows the serial kernel is used: a prange launch costs ~5 us on an idle
 # machine but ~200 us when another process (e.g. the learner's torch threads) holds a core.
 PARALLEL_MIN_ROWS = 64

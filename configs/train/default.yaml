@@ -26,7 +26,7 @@ env:
     decision_period: 0.01   # [s] action held for 5 ECU periods
     shaping: 1.0            # potential-based shaping weight
     shaping_gamma: 1.0      # F = Phi(s') - Phi(s): invariant for the episode's total distance
-    slip_target_mid: 0.05   # log-scale target slip: a = -1, 0, 1 -> 0.01, 0.05, 0.25
+    slip_target_mid: 0.1    # log-scale target slip: a = -1, 0, 1 -> 0.04, 0.1, 0.25
     reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock (docs/results.md)
 eval:
   freq: 50000
