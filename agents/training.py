@@ -117,10 +117,22 @@ class EvalConfig:
     seed: int = 10_000
     surfaces: tuple = ("dry", "wet", "snow")
     manoeuvres: tuple = ("straight",)
+    #: initial speed range [km/h] drawn per episode; None = the scenario's 70 km/h, i.e. the very
+    #: episodes of the final evaluation (then the best checkpoint is chosen on the test cells)
+    speed_kmh: tuple | None = None
 
     def __post_init__(self):
         if self.freq <= 0 or self.episodes <= 0:
             raise ConfigError("eval.freq and eval.episodes must be positive")
+        if self.speed_kmh is not None and not (
+            len(self.speed_kmh) == 2 and 10 < self.speed_kmh[0] <= self.speed_kmh[1] <= 200
+        ):
+            raise ConfigError(f"eval.speed_kmh must be (lo, hi) km/h, got {self.speed_kmh!r}")
+
+    def env_kwargs(self) -> dict[str, Any]:
+        if self.speed_kmh is None:
+            return {}
+        return {"speed": (self.speed_kmh[0] / 3.6, self.speed_kmh[1] / 3.6)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -237,6 +249,8 @@ class TrainConfig:
         d["env"]["extra"] = dict(self.env.extra)
         d["eval"]["surfaces"] = list(self.eval.surfaces)
         d["eval"]["manoeuvres"] = list(self.eval.manoeuvres)
+        if self.eval.speed_kmh is not None:
+            d["eval"]["speed_kmh"] = list(self.eval.speed_kmh)
         d["hyperparams"] = {self.algo: _plain(dict(self.hyperparams))}
         return d
 
@@ -767,12 +781,13 @@ def _callbacks(cfg: TrainConfig, run_dir: Path):
             return True
 
         def _evaluate(self) -> None:
+            ekw = cfg.eval.env_kwargs()
             if self.bosch is None:
                 self.bosch = summarise(
-                    evaluate_policy("bosch", self.suite, env_kwargs={"action_mode": "valve"})
+                    evaluate_policy("bosch", self.suite, env_kwargs={"action_mode": "valve", **ekw})
                 )
             pol = SB3Policy(self.model, self.model.get_env(), io=cfg.io)
-            rows = summarise(evaluate_policy(pol, self.suite))
+            rows = summarise(evaluate_policy(pol, self.suite, env_kwargs=ekw))
             ratio = sum(r["braking_distance_m"] for r in rows) / sum(
                 r["braking_distance_m"] for r in self.bosch
             )

@@ -36,6 +36,7 @@ eval:
   seed: 10000
   surfaces: [dry, wet, snow]
   manoeuvres: [straight, turn]
+  speed_kmh: [55, 85]      # validation episodes, not the 70 km/h test episodes
 learner:
   slip_features: false      # the env's observation already has the ECU slip estimates
   speed_observer: false     # ... and the ECU speed estimate
