@@ -19,17 +19,28 @@ G = 9.81
 
 @pytest.fixture(scope="module")
 def qp() -> BoschAbsParams:
-    return default_bosch_abs()
+    """The scripted-cycle tests use the first release's set (configs/abs/bosch_v0.yaml), whose
+    thresholds the scripts were written for; the current default is tested in
+    test_defaults_and_pack and against the reference (every option)."""
+    from abs_gym._paths import config_path
+
+    return BoschAbsParams.from_yaml(config_path("abs", "bosch_v0.yaml"))
 
 
 # ---- parameters ------------------------------------------------------------------------------------
 
 
 def test_defaults_and_pack(qp):
-    assert qp.ecu_period == pytest.approx(2e-3)
-    assert qp.filter_cutoff == 15.0
-    assert qp.v_deactivate == pytest.approx(7 / 3.6)
-    assert qp.duty_cycle == pytest.approx(6 / 46)
+    assert qp.duty_cycle == pytest.approx(6 / 46)  # bosch_v0.yaml
+    assert qp.slip_guard_phase_4 and not qp.vref_adaptive  # the first release's cycle
+    d = default_bosch_abs()
+    assert d.ecu_period == pytest.approx(2e-3)
+    assert d.filter_cutoff == 15.0
+    assert d.v_deactivate == pytest.approx(7 / 3.6)
+    assert d.duty_cycle == pytest.approx(3.907 / (3.907 + 24.0))
+    assert not d.slip_guard_phase_4 and not d.vref_adaptive and d.slip_decel_ref == 0.0
+    q = d.pack()
+    assert q[K.QA_GUARD_PHASE_4] == 0.0 and q[K.QA_DECEL_A] == d.decel_a
     q = qp.pack()
     assert q.shape == (K.QA_N,) and q.dtype == np.float64
     assert q[K.QA_DECEL_A] == qp.decel_a and q[K.QA_T_HOLD_2_MAX] == qp.t_hold_2_max
@@ -541,9 +552,11 @@ def test_no_nan_on_finite_input(qp):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-@pytest.mark.parametrize("variant", ["as_configured", "legacy", "adaptive"])
+@pytest.mark.parametrize("variant", ["default", "v0", "legacy", "adaptive"])
 def test_kernel_matches_plain_python_reference(qp, seed, variant):
-    if variant == "legacy":  # the first release's readings: fixed slopes, guard also in phase 4
+    if variant == "default":
+        qp = default_bosch_abs()
+    elif variant == "legacy":  # the first release's readings: fixed slopes, guard also in phase 4
         qp = replace(qp, vref_adaptive=False, slip_guard_phase_4=True)
     elif variant == "adaptive":
         qp = replace(qp, vref_adaptive=True, slip_guard_phase_4=False, vref_margin=0.7,
@@ -602,7 +615,7 @@ def test_from_yaml(tmp_path, qp):
 
     from abs_gym._paths import config_path
 
-    data = yaml.safe_load(config_path("abs", "bosch.yaml").read_text())
+    data = yaml.safe_load(config_path("abs", "bosch_v0.yaml").read_text())
     data["decel_a"] = 80.0
     p = tmp_path / "abs.yaml"
     p.write_text(yaml.safe_dump(data))

@@ -49,8 +49,10 @@ def pq(tyre, implicit):
 
 def test_option_is_validated_and_packed(tyre, implicit):
     assert SIGMA_STAR_MODES == ("explicit", "implicit", "kinematic")
-    assert default_transient().sigma_star == "explicit"
-    assert default_transient().pack(tyre)[tr.Q_SIGMA_STAR] == 0.0
+    assert default_transient().sigma_star == "kinematic"  # the default since 2026-12-16
+    assert default_transient().pack(tyre)[tr.Q_SIGMA_STAR] == 2.0
+    explicit = dataclasses.replace(default_transient(), sigma_star="explicit")
+    assert explicit.pack(tyre)[tr.Q_SIGMA_STAR] == 0.0
     assert implicit.pack(tyre)[tr.Q_SIGMA_STAR] == 1.0
     with pytest.raises(ConfigError, match=r"sigma_star must be one of explicit, implicit.*'exact'"):
         dataclasses.replace(default_transient(), sigma_star="exact")
@@ -97,7 +99,7 @@ def test_falling_branch_takes_the_first_root(tyre, implicit, pq):
 
 def test_explicit_and_implicit_agree_in_the_linear_range(tyre, pq):
     p, q_imp = pq
-    q_exp = default_transient().pack(tyre)
+    q_exp = dataclasses.replace(default_transient(), sigma_star="explicit").pack(tyre)
     sk, _ = mf_relaxation_lengths(p, FZ, 0.0)
     for frac, tol in ((0.005, 2e-3), (0.02, 0.03)):
         s = np.array([-frac * sk, 0, 0, 0, 0, 0], dtype=float)
@@ -171,7 +173,7 @@ def test_lag_shortens_with_slip_faster_than_explicit(implicit):
         return res.t[i] - 0.05
 
     sk, _ = mf_relaxation_lengths(default_tyre().pack(), FZ, 0.0)
-    exp = default_transient()
+    exp = dataclasses.replace(default_transient(), sigma_star="explicit")
     small = t63(implicit, -0.005)
     assert small == pytest.approx(sk / U70, rel=0.05)
     ti = [t63(implicit, k) for k in (-0.005, -0.1, -0.3)]

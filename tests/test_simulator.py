@@ -14,7 +14,7 @@ from abs_gym.physics.body import PV_IW
 from abs_gym.physics.integrate import interp_program, step_one
 from abs_gym.sim.batch import VehicleBatch
 from abs_gym.sim.controllers import BoschAbs
-from abs_gym.sim.scenarios import get_scenario
+from abs_gym.sim.scenarios import TURN_HAND_WHEEL_DEG, get_scenario
 from abs_gym.sim.simulator import Simulator, simulate
 
 REQUIRED_METRICS = (
@@ -101,7 +101,9 @@ def test_scenarios_follow_section_5():
     assert s.v0 == pytest.approx(70 / 3.6) and s.t_brake == 1.0
     assert s.hand_wheel(5.0) == 0.0
     t = get_scenario("turn")
-    assert t.hand_wheel(0.2) == 0.0 and t.hand_wheel(0.4) == pytest.approx(-math.pi / 2)
+    assert t.hand_wheel(0.2) == 0.0
+    assert t.hand_wheel(0.4) == pytest.approx(-math.radians(TURN_HAND_WHEEL_DEG))
+    assert TURN_HAND_WHEEL_DEG == 20.0  # docs/paper.md, "The plant" (the paper prints 90)
     assert t.t_brake == pytest.approx(1.2)
     sp = get_scenario("step_pressure")
     assert sp.v0 == pytest.approx(34 / 3.6)

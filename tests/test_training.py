@@ -383,7 +383,8 @@ def test_speed_observer_tracks_the_true_speed():
     from agents.baselines import IdealSlipPolicy
 
     io = PolicyIO(speed_observer=True)
-    env = gym.make("abs_gym/AbsBraking-v1", tyre_model="contact_mass", surface="wet")
+    # the first release's plant, on which the observer's bound was measured
+    env = gym.make("abs_gym/AbsBraking-v0", tyre_model="contact_mass", surface="wet")
     obs, _ = env.reset(seed=0)
     pol = IdealSlipPolicy()
     pol.reset(env)

@@ -34,7 +34,9 @@ def tyre():
 
 @pytest.fixture(scope="module")
 def trp():
-    return default_transient()
+    # the NumPy reference (tests/reference/transient_np.py) closes the modified string's sigma*
+    # explicitly; the other closures are tested in tests/test_sigma_star.py
+    return replace(default_transient(), sigma_star="explicit")
 
 
 @pytest.fixture(scope="module")
