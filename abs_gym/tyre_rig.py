@@ -181,7 +181,7 @@ def _steady_trace(p, fz, gamma, mu_x, mu_y, kap, alp, fx, fy, mz):
         mz[k] = c
 
 
-def _resolve_surface(surface, params, mu):
+def _resolve_surface(surface, params, mu, scaling):
     if mu is not None:
         mux, muy = (mu, mu) if np.ndim(mu) == 0 else tuple(mu)
         return _finite_positive("mu_x", mux), _finite_positive("mu_y", muy)
@@ -191,7 +191,7 @@ def _resolve_surface(surface, params, mu):
 
     if isinstance(surface, str):
         surface = surf_mod.load_surface(surface)
-    scale = surf_mod.friction_scale(params, surface)
+    scale = surf_mod.friction_scale(params, surface, None, scaling)
     if np.ndim(scale) == 0:
         return float(scale), float(scale)
     mux, muy = scale
@@ -217,6 +217,7 @@ def run_rig(
     omega0: float | None = None,
     mu: float | tuple[float, float] | None = None,
     init: str = "zero",
+    friction_scaling: str | None = None,
 ) -> RigResult:
     """Run the single-wheel rig with one transient tyre model; see the module docstring.
 
@@ -232,6 +233,8 @@ def run_rig(
         fz: fixed vertical load [N] (>= 0); gamma: camber [rad].
         surface: None (friction as the tyre file), a ``Surface`` or a surface name; the friction
             multipliers come from ``friction_scale``. ``mu`` overrides with (mu_x, mu_y).
+        friction_scaling: how the multipliers act (``abs_gym.params.surface``; default the
+            package's, ``"curve"``: with mu 1 it makes no difference).
         params: ``TyreParams`` (default ``default_tyre()``); transient: ``TransientParams``
             (default ``default_transient()``).
         init: ``"zero"`` (undeflected tyre) or ``"steady"`` (``tyre_init`` at the t = 0 inputs).
@@ -273,9 +276,14 @@ def run_rig(
         from abs_gym.params.transient import default_transient
 
         transient = default_transient()
-    p = np.ascontiguousarray(params.pack(), dtype=np.float64)
+    from abs_gym.params import surface as surf_mod
+
+    scaling = surf_mod.check_friction_scaling(
+        surf_mod.DEFAULT_FRICTION_SCALING if friction_scaling is None else friction_scaling
+    )
+    p = np.ascontiguousarray(surf_mod.packed_for_scaling(params.pack(), scaling), np.float64)
     q = np.ascontiguousarray(transient.pack(params), dtype=np.float64)
-    mux, muy = _resolve_surface(surface, params, mu)
+    mux, muy = _resolve_surface(surface, params, mu, scaling)
     re = float(mf_effective_radius(p, fz))
     if not (math.isfinite(re) and re > 0):
         raise ValueError(f"run_rig: effective rolling radius at fz = {fz} N is {re}")

@@ -79,14 +79,24 @@ def _stiff_loop(p, fz, gamma, kx, ky, re):
         re[i] = mf_effective_radius(p, fz[i])
 
 
-def steady_state(params: TyreParams, fz, kappa, alpha, gamma=0.0, *, mu_x=1.0, mu_y=1.0):
+def steady_state(
+    params: TyreParams, fz, kappa, alpha, gamma=0.0, *, mu_x=1.0, mu_y=1.0,
+    friction_scaling: str | None = None,
+):  # fmt: skip
     """Steady-state combined-slip forces and moment ``(fx, fy, mz)`` [N, N, N m], ISO-W.
 
     ``fz`` [N] vertical load (<= 0 gives zeros), ``kappa`` [-] longitudinal slip, ``alpha`` [rad]
     slip angle, ``gamma`` [rad] camber; all broadcast. ``mu_x``, ``mu_y`` multiply LMUX, LMUY
-    (default 1: the file as written).
+    (default 1: the file as written) and act as ``friction_scaling`` says
+    (:data:`abs_gym.params.surface.FRICTION_SCALINGS`, default the package's ``"curve"``: the
+    slip stiffnesses scale with them too; ``"peak"``: LMUX, LMUY only).
     """
-    p = _packed(params)
+    from abs_gym.params import surface as surf_mod
+
+    scaling = surf_mod.check_friction_scaling(
+        surf_mod.DEFAULT_FRICTION_SCALING if friction_scaling is None else friction_scaling
+    )
+    p = surf_mod.packed_for_scaling(_packed(params), scaling)
     a = _arrays(fz=fz, kappa=kappa, alpha=alpha, gamma=gamma, mu_x=mu_x, mu_y=mu_y)
     shape = a[0].shape
     flat = [x.reshape(-1) for x in a]

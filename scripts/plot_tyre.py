@@ -24,7 +24,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from abs_gym.params.surface import friction_scale, load_surface  # noqa: E402
+from abs_gym.params.surface import (  # noqa: E402
+    DEFAULT_FRICTION_SCALING,
+    friction_scale,
+    load_surface,
+    packed_for_scaling,
+)
 from abs_gym.params.tyre import default_tyre  # noqa: E402
 from abs_gym.physics.magic_formula import mf_forces  # noqa: E402
 from abs_gym.tyre_rig import run_rig  # noqa: E402
@@ -38,14 +43,14 @@ U70 = 70.0 / 3.6
 
 def plot_curves(path: Path) -> None:
     tp = default_tyre()
-    p = tp.pack()
+    p = packed_for_scaling(tp.pack(), DEFAULT_FRICTION_SCALING)
     fz = tp.fnomin
     kappa = np.linspace(-1.0, 1.0, 401)
     alpha = np.radians(np.linspace(-20.0, 20.0, 401))
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for name, color in (("dry", "C0"), ("wet", "C1"), ("snow", "C2")):
         surf = load_surface(name)
-        mux, muy = friction_scale(tp, surf)
+        mux, muy = friction_scale(tp, surf, None, DEFAULT_FRICTION_SCALING)
         fx = [mf_forces(p, fz, k, 0.0, 0.0, mux, muy)[0] for k in kappa]
         fy = [mf_forces(p, fz, 0.0, a, 0.0, mux, muy)[1] for a in alpha]
         lab = f"{name} (mu = {surf.mu:g})"
@@ -60,7 +65,8 @@ def plot_curves(path: Path) -> None:
         a.axhline(0, color="k", lw=0.5)
         a.axvline(0, color="k", lw=0.5)
         a.legend()
-    fig.suptitle(f"Steady-state Magic Formula, {tp.name} (surfaces scaled with friction_scale)")
+    fig.suptitle(f"Steady-state Magic Formula, {tp.name} (surfaces: friction scaling "
+                 f"'{DEFAULT_FRICTION_SCALING}')")  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -204,8 +204,11 @@ def test_friction_multipliers_scale_peak(sample):
     assert abs(fy5) < 0.6 * abs(fy_full)
     # slip stiffness is not scaled: small-slip force unchanged
     a = steady_state(sample, 4850.0, -1e-4, 0.0)[0]
-    b = steady_state(sample, 4850.0, -1e-4, 0.0, mu_x=0.5)[0]
+    b = steady_state(sample, 4850.0, -1e-4, 0.0, mu_x=0.5, friction_scaling="peak")[0]
     assert float(b) == pytest.approx(float(a), rel=1e-2)
+    # "curve" (the default): the whole curve scales, so the small-slip force too
+    c = steady_state(sample, 4850.0, -1e-4, 0.0, mu_x=0.5)[0]
+    assert float(c) == pytest.approx(0.5 * float(a), rel=1e-2)
 
 
 def test_layout_constants():
