@@ -1,6 +1,6 @@
 """Random search over the Bosch ABS parameters (calibration aid for configs/abs/bosch.yaml).
 
-python scripts/abs_sweep.py OUT.jsonl N_SAMPLES SEED [scenario ...]
+python -m studies.abs_sweep OUT.jsonl N_SAMPLES SEED [scenario ...]
 Each line of OUT: the overrides, and per (scenario, model, surface) the braking distance,
 locked time above 3 m/s and the low-speed slip sign changes. Paper values in PAPER.
 """
@@ -13,8 +13,7 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, __file__.rsplit("/", 1)[0])
-import abs_diag as D  # noqa: E402
+from studies import abs_diag as D  # noqa: E402
 
 from abs_gym.params.abs import default_bosch_abs  # noqa: E402
 from abs_gym.sim.controllers import BoschAbs  # noqa: E402

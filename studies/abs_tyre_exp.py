@@ -1,6 +1,6 @@
 """Experiments on the transient tyre parameters in the paper study (docs/paper.md, 'Experiments').
 
-python scripts/abs_tyre_exp.py NAME [--ss KEY=VAL ...] [--ms KEY=VAL ...] [--cm KEY=VAL ...]
+python -m studies.abs_tyre_exp NAME [--ss KEY=VAL ...] [--ms KEY=VAL ...] [--cm KEY=VAL ...]
     [--abs KEY=VAL ...] [--scen straight,turn] [--surf dry,wet,snow]
 
 Runs the ABS stops of Tables 2 and 4 with per-model TransientParams overrides (--ss stretched

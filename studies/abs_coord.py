@@ -1,6 +1,6 @@
 """Coordinate search over the Bosch ABS parameters from a start point (calibration aid).
 
-python scripts/abs_coord.py OUT.log PASSES [START_JSON] [SCENARIOS, comma separated]; grid below.
+python -m studies.abs_coord OUT.log PASSES [START_JSON] [SCENARIOS, comma separated]; grid below.
 """
 
 from __future__ import annotations
@@ -8,8 +8,7 @@ from __future__ import annotations
 import json
 import sys
 
-sys.path.insert(0, __file__.rsplit("/", 1)[0])
-import abs_sweep as W  # noqa: E402
+from studies import abs_sweep as W  # noqa: E402
 
 GRID = dict(W.SPACE)
 GRID["vref_max_accel"] = [4.905, 10.0, 20.0, 40.0]

@@ -1,8 +1,8 @@
 """Where the Bosch ABS runs on the tyre curve, and why it releases (docs/paper.md, 'Experiments').
 
-python scripts/abs_slip_diag.py sigma     # slip and sigma*/sigma0 of the string models per speed band
-python scripts/abs_slip_diag.py phases    # FL phase shares, what triggers each release, ECU speed error
-python scripts/abs_slip_diag.py curve     # peak slip and F/F_peak at 0.1/0.2/0.3/locked, per surface
+python -m studies.abs_slip_diag sigma     # slip and sigma*/sigma0 of the string models per speed band
+python -m studies.abs_slip_diag phases    # FL phase shares, what triggers each release, ECU speed error
+python -m studies.abs_slip_diag curve     # peak slip and F/F_peak at 0.1/0.2/0.3/locked, per surface
 
 ``sigma``: front-left wheel, straight and turn, dry/wet/snow, speed bands 12-20, 5-12, 2-5 m/s
 (from 0.2 s after the brake application): kinematic slip (median, 10/90 % quantiles), transient
@@ -20,8 +20,7 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, __file__.rsplit("/", 1)[0])
-import abs_diag as D  # noqa: E402
+from studies import abs_diag as D  # noqa: E402
 
 from abs_gym.params.transient import default_transient  # noqa: E402
 from abs_gym.physics.magic_formula import (  # noqa: E402
