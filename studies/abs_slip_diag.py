@@ -20,8 +20,6 @@ import sys
 
 import numpy as np
 
-from studies import abs_diag as D  # noqa: E402
-
 from abs_gym.params.transient import default_transient  # noqa: E402
 from abs_gym.physics.magic_formula import (  # noqa: E402
     mf_fx_fy,
@@ -31,6 +29,7 @@ from abs_gym.physics.magic_formula import (  # noqa: E402
 from abs_gym.sim.controllers import BoschAbs  # noqa: E402
 from abs_gym.sim.scenarios import get_scenario  # noqa: E402
 from abs_gym.sim.simulator import Simulator, resolve_surface  # noqa: E402
+from studies import abs_diag as D  # noqa: E402
 
 SURF = ("dry", "wet", "snow")
 
