@@ -79,7 +79,9 @@ class EnvConfig:
         from abs_gym.envs.core import ACTION_MODES
 
         if self.action_mode not in ACTION_MODES:
-            raise ConfigError(unknown_key_message(self.action_mode, ACTION_MODES, "env.action_mode"))
+            raise ConfigError(
+                unknown_key_message(self.action_mode, ACTION_MODES, "env.action_mode")
+            )
         if (
             len(self.speed_range_kmh) != 2
             or not 0 < self.speed_range_kmh[0] <= self.speed_range_kmh[1]

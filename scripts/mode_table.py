@@ -37,7 +37,9 @@ def run_one(mode: str, period_ms: float, timesteps: int, out: Path, seed: int) -
     from agents.evaluate import benchmark_suite, evaluate_policy, load_sb3_policy
     from agents.training import load_train_config, train
 
-    cfg = load_train_config(config_path("train", "default.yaml"), total_timesteps=timesteps, seed=seed)
+    cfg = load_train_config(
+        config_path("train", "default.yaml"), total_timesteps=timesteps, seed=seed
+    )
     extra = dict(cfg.env.extra)
     extra["decision_period"] = period_ms / 1000.0
     hp = dict(cfg.hyperparams)
@@ -54,12 +56,19 @@ def run_one(mode: str, period_ms: float, timesteps: int, out: Path, seed: int) -
     wall = time.perf_counter() - t0
     pol = load_sb3_policy(run_dir / "best", name="learned")
     rows = evaluate_policy(pol, benchmark_suite(1))
-    return {"mode": mode, "decision_period_ms": period_ms, "gamma": hp["gamma"], "rows": rows,
-            "train_wall_s": wall}
+    return {
+        "mode": mode,
+        "decision_period_ms": period_ms,
+        "gamma": hp["gamma"],
+        "rows": rows,
+        "train_wall_s": wall,
+    }
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--timesteps", type=int, default=100_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("runs/modes"))
@@ -79,7 +88,8 @@ def main() -> None:
         mode, ms = item.split(":")
         res = run_one(mode, float(ms), args.timesteps, args.out, args.seed)
         ratios = [
-            r["braking_distance_m"] / ref[(r["tyre_model"], r["surface"], r["manoeuvre"])]["braking_distance_m"]
+            r["braking_distance_m"]
+            / ref[(r["tyre_model"], r["surface"], r["manoeuvre"])]["braking_distance_m"]
             for r in res["rows"]
         ]
         res["n_no_longer"] = sum(x <= 1.0 for x in ratios)

@@ -42,7 +42,9 @@ def table(runs: list[Path]) -> str:
     n_short = n_lat_ok = n_turn = 0
     gaps = []
     for key in cells:
-        d = np.array([np.mean([r["braking_distance_m"] for r in run["learned"][key]]) for run in data])
+        d = np.array(
+            [np.mean([r["braking_distance_m"] for r in run["learned"][key]]) for run in data]
+        )
         lat = np.array(
             [np.mean([r["max_lateral_deviation_m"] for r in run["learned"][key]]) for run in data]
         )
@@ -84,7 +86,9 @@ def table(runs: list[Path]) -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--md", type=Path, default=None)
     args = ap.parse_args()

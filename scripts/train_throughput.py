@@ -53,7 +53,9 @@ def measure(parallel: bool, threads: int, steps: int, n_envs: int) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--steps", type=int, default=16384)
     ap.add_argument("--n-envs", type=int, default=16)
     ap.add_argument("--json", default=None)

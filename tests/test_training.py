@@ -165,13 +165,17 @@ def test_default_is_from_scratch_and_pretrain_oracle_selects_dagger():
     _, cfg, _ = train_cli.parse(["--pretrain", "oracle"])
     assert cfg.pretrain.method == "oracle" and cfg.pretrain.steps > 0
     assert cfg.env.action_mode == "pressure_rate"
-    _, cfg, _ = train_cli.parse(["--pretrain", "none", "--config", str(config_path("train", "dagger.yaml"))])
+    _, cfg, _ = train_cli.parse(
+        ["--pretrain", "none", "--config", str(config_path("train", "dagger.yaml"))]
+    )
     assert cfg.pretrain.method == "none"
 
 
 def test_env_shaping_gamma_follows_the_algorithm(tmp_path):
     p = tmp_path / "c.yaml"
-    p.write_text("env:\n  action_mode: slip_target\n  extra: {shaping: 1.0}\nhyperparams:\n  ppo: {gamma: 0.9}\n")
+    p.write_text(
+        "env:\n  action_mode: slip_target\n  extra: {shaping: 1.0}\nhyperparams:\n  ppo: {gamma: 0.9}\n"
+    )
     assert load_train_config(p).env_kwargs()["shaping_gamma"] == 0.9
 
 

@@ -40,7 +40,14 @@ PARALLEL_MIN_ROWS = 64
 
 #: action modes (``AbsBrakingEnv`` "Action Space"); "continuous" is the old name of
 #: "pressure_rate" (kept as an alias)
-ACTION_MODES = ("valve", "pressure_rate", "pressure_target", "slip_target", "residual", "continuous")
+ACTION_MODES = (
+    "valve",
+    "pressure_rate",
+    "pressure_target",
+    "slip_target",
+    "residual",
+    "continuous",
+)
 MODE_CODE = {
     "valve": K.M_VALVE,
     "pressure_rate": K.M_RATE,

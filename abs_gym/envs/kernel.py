@@ -281,7 +281,12 @@ def ecu_commands(x, e, qa, cst, act, cmd):
             cmd[w] = min(1.0, max(-1.0, c))
     else:  # M_RESIDUAL: the Bosch ABS's valve command + the bounded correction
         bosch_step(
-            e[E_BOSCH : E_BOSCH + ABS_N_STATE], qa, cst[C_DT], x[S_OMEGA : S_OMEGA + 4], x[O_PM], cmd
+            e[E_BOSCH : E_BOSCH + ABS_N_STATE],
+            qa,
+            cst[C_DT],
+            x[S_OMEGA : S_OMEGA + 4],
+            x[O_PM],
+            cmd,
         )
         for w in range(4):
             c = cmd[w] + cst[C_RES_SCALE] * act[w]
