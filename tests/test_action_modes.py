@@ -258,3 +258,19 @@ def test_shaping_terms_sum_and_telescope(mode):
 def test_default_env_has_no_shaping():
     rows = _episode(AbsBrakingEnv(**FAST), np.ones(4, np.float32), max_steps=50)
     assert all(info["reward_shaping"] == 0.0 for _, _, info, _ in rows)
+
+
+def test_prange_batch_equals_serial_batch():
+    """The training configs run the env rows under prange: bit-identical to the serial rows."""
+    kw = dict(action_mode="slip_target", tyre_model="random", surface="random", speed=8.0)
+    a = AbsBrakingVectorEnv(4, parallel=True, **kw)
+    b = AbsBrakingVectorEnv(4, parallel=False, **kw)
+    oa, _ = a.reset(seed=5)
+    ob_, _ = b.reset(seed=5)
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        act = rng.uniform(-1, 1, size=(4, 4)).astype(np.float32)
+        oa, ra, _, _, _ = a.step(act)
+        ob_, rb, _, _, _ = b.step(act)
+        np.testing.assert_array_equal(oa, ob_)
+        np.testing.assert_array_equal(ra, rb)

@@ -24,6 +24,7 @@ env:
   speed_range_kmh: [50, 90]
   extra:
     decision_period: 0.01   # [s] action held for 5 ECU periods
+    parallel: true          # env rows under prange on both cores (bit-identical to serial; 1.25x)
     shaping: 1.0            # potential-based shaping weight
     shaping_gamma: 1.0      # F = Phi(s') - Phi(s): invariant for the episode's total distance
     slip_target_mid: 0.1    # log-scale target slip: a = -1, 0, 1 -> 0.04, 0.1, 0.25

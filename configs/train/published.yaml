@@ -1,7 +1,9 @@
 # The published configuration (docs/results.md, agents/pretrained/): default.yaml trained
 # longer, three seeds (`--seed 0/1/2`), evaluated every 50k steps on both manoeuvres; the best
-# evaluation of each seed is kept. PPO FROM SCRATCH (no oracle, no demonstrations, no
-# privileged observation).
+# evaluation of each seed (on 55-85 km/h validation episodes) is kept. Unlike default.yaml it
+# keeps a small lateral-deviation term (weight 0.003: in the 20 deg turn it keeps the lateral
+# deviation within Bosch's; larger weights stopped the learning). PPO FROM SCRATCH (no oracle,
+# no demonstrations, no privileged observation).
 # The action is a target slip per wheel (env action_mode "slip_target"), held for the decision
 # period (10 ms) while the env's inner wheel-slip loop tracks it every ECU period (2 ms) on the
 # ECU's own slip estimate (accelerometer + wheel-speed speed estimate). The env adds the
@@ -26,10 +28,11 @@ env:
   speed_range_kmh: [50, 90]
   extra:
     decision_period: 0.01   # [s] action held for 5 ECU periods
+    parallel: true          # env rows under prange on both cores (bit-identical to serial; 1.25x)
     shaping: 1.0            # potential-based shaping weight
     shaping_gamma: 1.0      # F = Phi(s') - Phi(s): invariant for the episode's total distance
     slip_target_mid: 0.1    # log-scale target slip: a = -1, 0, 1 -> 0.04, 0.1, 0.25
-    reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock (docs/results.md)
+    reward_weights: {lateral: 0.003, yaw: 0.0}   # a small lateral term (docs/results.md)
 eval:
   freq: 50000
   episodes: 1

@@ -19,7 +19,7 @@ env:
     shaping_gamma: 1.0
     slip_target_mid: 0.1
     reward_weights:
-      lateral: 0.0
+      lateral: 0.003
       yaw: 0.0
 eval:
   freq: 50000
