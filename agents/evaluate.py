@@ -544,9 +544,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--manoeuvres", default=",".join(MANOEUVRES))
     ap.add_argument(
         "--action-mode",
-        choices=["valve", "continuous"],
+        choices=[
+            "valve",
+            "pressure_rate",
+            "continuous",
+            "pressure_target",
+            "slip_target",
+            "residual",
+        ],
         default=None,
-        help="env action mode (default: the policy's own)",
+        help="env action mode (default: the policy's own, saved with it)",
     )
     ap.add_argument(
         "--baselines",

@@ -47,7 +47,7 @@ def build_matrix(
         for tr_tyre, run in runs.items():
             pol = load_sb3_policy(model_folder(run), name=f"trained_{tr_tyre}")
             rows = summarise(
-                evaluate_policy(pol, suite, env_kwargs={"action_mode": pol.action_mode})
+                evaluate_policy(pol, suite)  # the env kwargs saved with the policy
             )
             eff = sum(r["abs_efficiency"] for r in rows) / len(rows)
             ratio = sum(r["braking_distance_m"] for r in rows) / sum(

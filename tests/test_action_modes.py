@@ -274,3 +274,21 @@ def test_prange_batch_equals_serial_batch():
         ob_, rb, _, _, _ = b.step(act)
         np.testing.assert_array_equal(oa, ob_)
         np.testing.assert_array_equal(ra, rb)
+
+
+@pytest.mark.parametrize("mode", ["pressure_target", "slip_target", "residual"])
+def test_check_env_new_modes(mode):
+    import warnings
+
+    import gymnasium as gym
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from abs_gym.envs import ENV_ID
+
+    env = gym.make(ENV_ID, action_mode=mode, speed=10.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
+    env.close()
