@@ -460,21 +460,59 @@ def test_kernels_reject_unknown_model_code(pq):
             tr.tyre_init(bad, s, 10.0, 0.0, 0.0, 4000.0, 0.0, 1.0, 1.0, p, q)
 
 
-def test_lu6_solves_with_pivoting():
-    """The 6x6 LU used by the ROS2 step, against numpy.linalg.solve (incl. zero pivots)."""
+def test_contact_mass_block_solve_is_the_6x6_solve():
+    """The ROS2 step's block elimination (``_cm_solve``) against numpy.linalg.solve of
+    I - h J with the full 6 x 6 Jacobian of eqs (24)-(29), over random partials and speeds."""
     rng = np.random.default_rng(7)
-    for i in range(200):
-        a = rng.normal(size=(6, 6))
-        if i % 3 == 0:
-            a[0, 0] = 0.0  # forces a row swap
-            a[2, 1] = 1e3
+    for _ in range(200):
+        h, sc, auw, m = rng.uniform(1e-4, 3e-3), rng.uniform(2e-3, 0.1), rng.uniform(0, 40), 1.0
+        kx, cx, ky, cy = rng.uniform(1e4, 4e5), rng.uniform(0, 500), rng.uniform(1e4, 2e5), 100.0
+        jxk, jxa, jyk, jya = rng.normal(0.0, 1e5, 4)
+        jac = np.zeros((6, 6))
+        jac[0, 2] = jac[1, 3] = 1.0
+        jac[2, [0, 2, 4, 5]] = -kx / m, -cx / m, jxk / m, jxa / m
+        jac[3, [1, 3, 4, 5]] = -ky / m, -cy / m, jyk / m, jya / m
+        jac[4, [2, 4]] = -1.0 / sc, -auw / sc
+        jac[5, [3, 5]] = 1.0 / sc, -auw / sc
         b = rng.normal(size=6)
-        lu = a.copy()
-        piv = np.empty(6, dtype=np.int64)
-        tr._lu6(lu, piv)
-        x = b.copy()
-        tr._lu6_solve(lu, piv, x)
-        np.testing.assert_allclose(x, np.linalg.solve(a, b), rtol=1e-9, atol=1e-9)
+        e, d, hm = h / sc, 1.0 + h * auw / sc, h / m
+        c = hm * e / d
+        a11, a12 = 1.0 + hm * cx + h * hm * kx + c * jxk, -c * jxa
+        a21, a22 = c * jyk, 1.0 + hm * cy + h * hm * ky - c * jya
+        z = tr._cm_solve(*b, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22)
+        ref = np.linalg.solve(np.eye(6) - h * jac, b)
+        np.testing.assert_allclose(z, ref, rtol=1e-8, atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("variant", ["pac2002", "mf61"])
+def test_analytic_mf_partials_match_differences(tyre, variant):
+    """``mf_fx_fy_jac`` (the Jacobian entries of the contact mass and modified string steps):
+    the forces are those of ``mf_fx_fy_at`` bit for bit, the four partials agree with central
+    differences within 1e-6 of the force scale, with camber, friction scaling, clipped slips."""
+    from abs_gym.physics import magic_formula as mf
+    from abs_gym.physics.tyre_layout import I_FORMAT
+
+    p = np.ascontiguousarray(tyre.pack(), dtype=np.float64)
+    if variant == "mf61":
+        p[I_FORMAT] = 1.0
+    rng = np.random.default_rng(3)
+    h = 1e-6
+    for i in range(500):
+        fz = rng.uniform(100.0, 9000.0)
+        k, a = rng.uniform(-0.05, 0.05, 2) if i % 3 == 0 else rng.uniform(-1.3, 1.3, 2)
+        if i % 50 == 7:
+            k = 1.7  # clipped: zero partial
+        g = rng.uniform(-0.05, 0.05) if i % 2 else 0.0
+        ld = mf.mf_load_terms(p, fz, g, rng.uniform(0.3, 1.2), rng.uniform(0.3, 1.2))
+        fx, fy, dxk, dxa, dyk, dya = mf.mf_fx_fy_jac(p, ld, k, a)
+        assert (fx, fy) == mf.mf_fx_fy_at(p, ld, k, a)
+        fk = (np.array(mf.mf_fx_fy_at(p, ld, k + h, a)) - mf.mf_fx_fy_at(p, ld, k - h, a)) / 2 / h
+        fa = (np.array(mf.mf_fx_fy_at(p, ld, k, a + h)) - mf.mf_fx_fy_at(p, ld, k, a - h)) / 2 / h
+        tol = 1e-6 * fz * 20.0
+        if i % 50 == 7:
+            assert dxk == 0.0 and dyk == 0.0
+            continue
+        np.testing.assert_allclose([dxk, dyk, dxa, dya], [*fk, *fa], rtol=1e-5, atol=tol)
 
 
 def test_carcass_stiffness_from_file_when_given(tyre, trp):

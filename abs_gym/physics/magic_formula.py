@@ -888,3 +888,102 @@ def _abs_force(p, fz, x, axis, mu_x, mu_y):
         return abs(fx)
     _fx, fy, _mz = mf_forces(p, fz, 0.0, x, 0.0, mu_x, mu_y)
     return abs(fy)
+
+
+# ---- analytic slip partials (the Jacobians of the transient models) ------------------------
+
+
+@njit(cache=True, inline="always")
+def _mf_d(b, c, d, e, x):
+    """The Magic Formula sine form and its derivative in x (E held: it is piecewise constant).
+
+    y = D sin(C atan(t)), t = Bx - E(Bx - atan Bx); dy/dx = D C cos(C atan t) / (1 + t^2)
+    B (1 - E + E / (1 + (Bx)^2)). The value uses the operations of :func:`_mf`."""
+    bx = b * x
+    t = bx - e * (bx - math.atan(bx))
+    ct = c * math.atan(t)
+    y = d * math.sin(ct)
+    dy = d * c * math.cos(ct) / (1.0 + t * t) * b * (1.0 - e + e / (1.0 + bx * bx))
+    return y, dy
+
+
+@njit(cache=True, inline="always")
+def _g_d(b, c, e, xs):
+    """cos(C atan(t)), t = z - E(z - atan z), z = b xs (the weighting-function shape of
+    :func:`_g_num`) and its derivative in z."""
+    z = b * xs
+    t = z - e * (z - math.atan(z))
+    ct = c * math.atan(t)
+    return math.cos(ct), -math.sin(ct) * c / (1.0 + t * t) * (1.0 - e + e / (1.0 + z * z))
+
+
+@njit(cache=True)
+def mf_fx_fy_jac(p, ld, kappa, alpha):
+    """(fx, fy, dfx/dkappa, dfx/dalpha, dfy/dkappa, dfy/dalpha) at the load terms ``ld``.
+
+    The forces are those of :func:`mf_fx_fy_at` (same formulas, PAC2002 4.E9-4.E30 and the
+    combined-slip weights 4.E50-4.E67); the partials are the analytic derivatives of those
+    formulas, with the curvature factors E (piecewise constant in the sign of the slip) held and
+    zero derivative where the slip is clipped to the file's range (as a one-sided difference
+    there would give). They replace the finite-difference Jacobians of the transient models.
+    """
+    if not ld.ok:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    kk = mf_limit_kappa(p, kappa)
+    aa = mf_limit_alpha(p, alpha)
+    dk_in = 1.0 if kk == kappa else 0.0
+    da_in = 1.0 if aa == alpha else 0.0
+    # pure longitudinal slip Fx0(kappa)
+    kx = kk + ld.shx
+    ex = ld.ex_poly * (1.0 - p[I_PEX4] * _sign(kx)) * p[I_LEX]
+    if ex > 1.0:
+        ex = 1.0
+    fx0, dfx0 = _mf_d(ld.bx, ld.cx, ld.dx, ex, kx)
+    fx0 += ld.svx
+    # Gxa(kappa, alpha): B_xa depends on kappa
+    r2 = p[I_RBX2] * kk
+    bxa = (p[I_RBX1] + p[I_RBX3] * ld.g2) * _cos_atan(r2) * p[I_LXAL]
+    dbxa = -bxa * p[I_RBX2] * r2 / (1.0 + r2 * r2)
+    rcx = p[I_RCX1]
+    xs_x = aa + p[I_RHX1]
+    n_x, dn_x = _g_d(bxa, rcx, ld.exa, xs_x)
+    g0x, dg0x = _g_d(bxa, rcx, ld.exa, p[I_RHX1])
+    g0x = _safe(g0x)
+    gxa = n_x / g0x
+    dgxa_db = (dn_x * xs_x * g0x - n_x * dg0x * p[I_RHX1]) / (g0x * g0x)
+    fx = gxa * fx0
+    dfx_dk = (dgxa_db * dbxa * fx0 + gxa * dfx0) * dk_in
+    dfx_da = dn_x * bxa / g0x * fx0 * da_in
+    # pure lateral slip Fy0(alpha)
+    ay = aa + ld.shy
+    ey = ld.ey_poly * (ld.ey_cam - ld.ey_g * _sign(ay)) * p[I_LEY]
+    if ey > 1.0:
+        ey = 1.0
+    fy0, dfy0 = _mf_d(ld.by, ld.cy, ld.dy, ey, ay)
+    fy0 += ld.svy
+    # SVyk(kappa, alpha)
+    r4 = p[I_RVY4] * aa
+    dvyk = ld.dvyk0 * _cos_atan(r4)
+    ddvyk = -dvyk * p[I_RVY4] * r4 / (1.0 + r4 * r4)
+    r6 = p[I_RVY6] * kk
+    s5 = p[I_RVY5] * math.atan(r6)
+    svyk_k = math.sin(s5)
+    dsvyk_k = math.cos(s5) * p[I_RVY5] * p[I_RVY6] / (1.0 + r6 * r6)
+    lvyka = p[I_LVYKA]
+    svyk = dvyk * svyk_k * lvyka
+    # Gyk(kappa, alpha): B_yk depends on alpha
+    ra = p[I_RBY2] * (aa - p[I_RBY3])
+    byk = (p[I_RBY1] + p[I_RBY4] * ld.g2) * _cos_atan(ra) * p[I_LYKA]
+    dbyk = -byk * p[I_RBY2] * ra / (1.0 + ra * ra)
+    rcy = p[I_RCY1]
+    xs_y = kk + ld.shyk
+    n_y, dn_y = _g_d(byk, rcy, ld.eyk, xs_y)
+    g0y, dg0y = _g_d(byk, rcy, ld.eyk, ld.shyk)
+    g0y = _safe(g0y)
+    gyk = n_y / g0y
+    dgyk_db = (dn_y * xs_y * g0y - n_y * dg0y * ld.shyk) / (g0y * g0y)
+    fy = gyk * fy0 + svyk
+    dfy_dk = (dn_y * byk / g0y * fy0 + dvyk * dsvyk_k * lvyka) * dk_in
+    dfy_da = (dgyk_db * dbyk * fy0 + gyk * dfy0 + ddvyk * svyk_k * lvyka) * da_in
+    sc = ld.scale
+    return fx * sc, fy * sc, dfx_dk * sc, dfx_da * sc, dfy_dk * sc, dfy_da * sc

@@ -103,13 +103,13 @@ Time stepping (``tyre_step``, inputs held constant over ``dt``):
   ``u1(t+dt) = u1 e^{-a dt} + (-V_sx) dt phi1(a dt)``, a = |U|/sigma, phi1(z) = (1 - e^{-z})/z
   (series near 0): exact, unconditionally stable, finite at |U| = 0;
 * modified string: exponential Rosenbrock-Euler on each deflection with the local rate
-  a = |U| d kappa'/d u1 (finite difference): unconditionally stable, exact for the linear string;
+  a = |U| d kappa'/d u1 (analytic, from the MF partials of ``mf_fx_fy_jac``): unconditionally
+  stable, exact for the linear string;
 * contact mass: the 6-state system is stiff (m_c ~ 1 kg on k_c ~ 1e5 N/m, sigma_c/|U| ~ ms, the
   contact 'spring' C_Fkappa/sigma_c at standstill): two-stage L-stable linearly implicit
   Rosenbrock method ROS2 (gamma = 1 + 1/sqrt 2; Verwer, Spee, Blom & Hundsdorfer 1999, SIAM J.
-  Sci. Comput. 20(4)) with
-  the analytic Jacobian of eqs (24)-(29) and finite-difference Magic Formula partials; second
-  order.
+  Sci. Comput. 20(4)) with the exact Jacobian of eqs (24)-(29) (analytic Magic Formula partials,
+  ``mf_fx_fy_jac``) and its linear systems solved by block elimination to 2 x 2; second order.
 
 The returned rim forces are evaluated at the new state (with the inputs of the step), which is what
 the semi-implicit wheel update of the vehicle and the rig use.
@@ -129,6 +129,7 @@ from abs_gym.physics.magic_formula import (
     mf_forces_at,
     mf_fx_combined,
     mf_fx_fy_at,
+    mf_fx_fy_jac,
     mf_fy_combined,
     mf_kappa_terms,
     mf_limit_alpha,
@@ -262,6 +263,16 @@ def _mf(p, fz, kt, at, gamma, mu_x, mu_y, w):
 def _sigma_star(s0, f, c, eps, x):
     """sigma* = sigma_0 (|F'| + C eps_F) / (C (|x| + eps_F)), eqs (17), (14)."""
     return s0 * (abs(f) + c * eps) / (c * (abs(x) + eps))
+
+
+@njit(cache=True, inline="always")
+def _dslip(x, f, df, c, eps):
+    """d/dx of the transient slip x C (|x| + eps_F) / (|F(x)| + C eps_F) of eqs (17)/(20) (or
+    (14)/(19)) at x = u1/sigma_0, with dF/dx = ``df`` (times 1/sigma_0: d kappa'/d u1)."""
+    den = abs(f) + c * eps
+    sf = 1.0 if f > 0.0 else (-1.0 if f < 0.0 else 0.0)
+    ax = abs(x)
+    return c * ((2.0 * ax + eps) * den - x * (ax + eps) * sf * df) / (den * den)
 
 
 @njit(cache=True)
@@ -550,102 +561,31 @@ def transient_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
     return kt, at
 
 
-@njit(cache=True)
-def _lu6(a, piv):
-    """LU factorisation of a (6 x 6) in place with partial pivoting, the row swap of step k in
-    ``piv[k]`` (applied interleaved with the elimination, as ``_lu6_solve`` does)."""
-    n = N_TYRE_STATE  # a compile-time constant: the loops unroll
-    for k in range(n):
-        pk = k
-        big = abs(a[k, k])
-        for i in range(k + 1, n):
-            if abs(a[i, k]) > big:
-                big = abs(a[i, k])
-                pk = i
-        piv[k] = pk
-        if pk != k:  # swap the active part only: stored multipliers stay with their step
-            for j in range(k, n):
-                tmp = a[k, j]
-                a[k, j] = a[pk, j]
-                a[pk, j] = tmp
-        akk = a[k, k]
-        for i in range(k + 1, n):
-            f = a[i, k] / akk
-            a[i, k] = f
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    a[i, j] -= f * a[k, j]
-
-
-@njit(cache=True)
-def _lu6_solve(a, piv, b):
-    """Solve with the factors of ``_lu6``: b <- a^-1 b (``piv`` int or float holding integers)."""
-    n = N_TYRE_STATE
-    for k in range(n):
-        pk = int(piv[k])
-        if pk != k:
-            tmp = b[k]
-            b[k] = b[pk]
-            b[pk] = tmp
-        for i in range(k + 1, n):
-            b[i] -= a[i, k] * b[k]
-    for k in range(n - 1, -1, -1):
-        acc = b[k]
-        for j in range(k + 1, n):
-            acc -= a[k, j] * b[j]
-        b[k] = acc / a[k, k]
-
-
 @njit(cache=True, inline="always")
-def _contact_mass_mf(p, ld, kt, ta):
-    """MF forces at the contact mass state and the two finite-difference neighbours of the
-    Jacobian: (fx0, fy0, fx1, fy1, hk, fx2, fy2, ha), each (fx, fy) the value of ``mf_forces``
-    (same operations). Terms of kappa only / alpha only are shared between the three points:
-    (kt + hk, alpha') keeps the alpha terms, (kt, atan(ta + ha)) the kappa terms."""
-    hk = _FD_REL * max(1.0, abs(kt))
-    ha = _FD_REL * max(1.0, abs(ta))
-    if not ld.ok:
-        return 0.0, 0.0, 0.0, 0.0, hk, 0.0, 0.0, ha
-    sc = ld.scale
-    k0 = mf_limit_kappa(p, kt)
-    a0 = mf_limit_alpha(p, math.atan(ta))
-    kt0 = mf_kappa_terms(p, ld, k0)
-    at0 = mf_alpha_terms(p, ld, a0)
-    fy0, _, _ = mf_fy_combined(p, ld, at0, k0, kt0[3])
-    fx0 = mf_fx_combined(p, ld, kt0, a0)
-    k1 = mf_limit_kappa(p, kt + hk)
-    kt1 = mf_kappa_terms(p, ld, k1)
-    fy1, _, _ = mf_fy_combined(p, ld, at0, k1, kt1[3])
-    fx1 = mf_fx_combined(p, ld, kt1, a0)
-    a2 = mf_limit_alpha(p, math.atan(ta + ha))
-    at2 = mf_alpha_terms(p, ld, a2)
-    fy2, _, _ = mf_fy_combined(p, ld, at2, k0, kt0[3])
-    fx2 = mf_fx_combined(p, ld, kt0, a2)
-    return fx0 * sc, fy0 * sc, fx1 * sc, fy1 * sc, hk, fx2 * sc, fy2 * sc, ha
-
-
-@njit(cache=True, inline="always")
-def _contact_mass_jacobian(auw, sc, fx0, fy0, fx1, fy1, hk, fx2, fy2, ha, q, jac):
-    """Jacobian of eqs (24)-(29) w.r.t. the state (inputs frozen); MF partials by differences
-    (``_contact_mass_mf``: MF at the state, without the low-speed fade, and its neighbours)."""
+def _cm_rhs(u, v, X, Y, K, A, vsx, vsy, auw, sc, q, fxc, fyc):
+    """Scalar eqs (24)-(29) (as ``_contact_mass_rhs``): (du, dv, dX, dY, dK, dA)/dt."""
+    du = X - vsx  # eq (28)
+    dv = Y - vsy  # eq (29)
+    fxa = q[Q_C_CX] * du + q[Q_K_CX] * u  # eq (34)
+    fya = q[Q_C_CY] * dv + q[Q_K_CY] * v  # eq (35)
     m = q[Q_M_C]
-    for i in range(N_TYRE_STATE):
-        for j in range(N_TYRE_STATE):
-            jac[i, j] = 0.0
-    jac[S_U, S_VSX_C] = 1.0
-    jac[S_V, S_VSY_C] = 1.0
-    jac[S_VSX_C, S_U] = -q[Q_K_CX] / m
-    jac[S_VSX_C, S_VSX_C] = -q[Q_C_CX] / m
-    jac[S_VSX_C, S_KAPPA_C] = (fx1 - fx0) / hk / m
-    jac[S_VSX_C, S_ALPHA_C] = (fx2 - fx0) / ha / m
-    jac[S_VSY_C, S_V] = -q[Q_K_CY] / m
-    jac[S_VSY_C, S_VSY_C] = -q[Q_C_CY] / m
-    jac[S_VSY_C, S_KAPPA_C] = (fy1 - fy0) / hk / m
-    jac[S_VSY_C, S_ALPHA_C] = (fy2 - fy0) / ha / m
-    jac[S_KAPPA_C, S_VSX_C] = -1.0 / sc
-    jac[S_KAPPA_C, S_KAPPA_C] = -auw / sc
-    jac[S_ALPHA_C, S_VSY_C] = 1.0 / sc
-    jac[S_ALPHA_C, S_ALPHA_C] = -auw / sc
+    return du, dv, (fxc - fxa) / m, (fyc - fya) / m, (-X - auw * K) / sc, (Y - auw * A) / sc
+
+
+@njit(cache=True, inline="always")
+def _cm_solve(b0, b1, b2, b3, b4, b5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22):
+    """Solve (I - h J) z = b for the Jacobian J of eqs (24)-(29), h = gamma dt.
+
+    Block elimination: the rows of u, v, kappa', tan alpha' give those unknowns in terms of
+    V_sx*, V_sy* (u = b_u + h V_sx*, kappa' = (b_k - e V_sx*)/d with e = h/sigma_c,
+    d = 1 + h |U|/sigma_c, ...), which leaves the 2 x 2 system ``a`` in (V_sx*, V_sy*), solved by
+    Cramer's rule: the solution of an LU of the 6 x 6 matrix, without pivoting or memory."""
+    r1 = b2 - hm * kx * b0 + hm / d * (jxk * b4 + jxa * b5)
+    r2 = b3 - hm * ky * b1 + hm / d * (jyk * b4 + jya * b5)
+    det = a11 * a22 - a12 * a21
+    z2 = (a22 * r1 - a12 * r2) / det
+    z3 = (a11 * r2 - a21 * r1) / det
+    return b0 + h * z2, b1 + h * z3, z2, z3, (b4 - e * z2) / d, (b5 + e * z3) / d
 
 
 @njit(cache=True, inline="always")
@@ -654,49 +594,99 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     the rim forces at the new state. ``ld``: MF load terms; ``w``: low-speed weight,
     ``f0x, f0y, m0z`` = MF(0, 0).
 
-    The Magic Formula at the state serves both the Jacobian's differences and the first stage
-    (one evaluation); the stages need no moment."""
-    n = N_TYRE_STATE
+    The Jacobian of eqs (24)-(29) is exact: its four Magic Formula entries are the analytic
+    partials of ``mf_fx_fy_jac`` (one evaluation gives the forces of the first stage and the
+    partials); the linear solves are a block elimination (``_cm_solve``); no memory is
+    allocated."""
     g = _ROS2_GAMMA
     auw = abs(uw)
     vsy = vw  # eq (31)
     sc = _sigma_c(p, q, fz)
-    buf = np.empty(n * n + 4 * n)  # one scratch allocation: matrix, pivots, k1, y1, k2
-    a = buf[: n * n].reshape((n, n))
-    piv = buf[n * n : n * n + n]
-    k1 = buf[n * n + n : n * n + 2 * n]
-    y1 = buf[n * n + 2 * n : n * n + 3 * n]
-    k2 = buf[n * n + 3 * n :]
-    fx0, fy0, fx1, fy1, hk, fx2, fy2, ha = _contact_mass_mf(p, ld, s[S_KAPPA_C], s[S_ALPHA_C])
-    _contact_mass_jacobian(auw, sc, fx0, fy0, fx1, fy1, hk, fx2, fy2, ha, q, a)
-    for i in range(n):
-        for j in range(n):
-            a[i, j] = -g * dt * a[i, j]
-        a[i, i] += 1.0
-    _lu6(a, piv)
+    m = q[Q_M_C]
+    kx = q[Q_K_CX]
+    cx = q[Q_C_CX]
+    ky = q[Q_K_CY]
+    cy = q[Q_C_CY]
+    u = s[S_U]
+    v = s[S_V]
+    X = s[S_VSX_C]
+    Y = s[S_VSY_C]
+    K = s[S_KAPPA_C]
+    A = s[S_ALPHA_C]
+    fx0, fy0, dxk, dxa, dyk, dya = mf_fx_fy_jac(p, ld, K, math.atan(A))
+    datan = 1.0 / (1.0 + A * A)  # d alpha'/d tan(alpha')
+    jxk = dxk
+    jxa = dxa * datan
+    jyk = dyk
+    jya = dya * datan
+    # I - h J reduced to the 2 x 2 system of _cm_solve
+    h = g * dt
+    e = h / sc
+    d = 1.0 + h * auw / sc
+    hm = h / m
+    c = hm * e / d
+    a11 = 1.0 + hm * cx + h * hm * kx + c * jxk
+    a12 = -c * jxa
+    a21 = c * jyk
+    a22 = 1.0 + hm * cy + h * hm * ky - c * jya
     fxc = fx0
     fyc = fy0
     if w > 0.0:  # zero-slip offsets faded out, see _mf
         fxc -= w * f0x
         fyc -= w * f0y
-    _contact_mass_rhs(s, vsx, vsy, auw, sc, q, fxc, fyc, k1)
-    _lu6_solve(a, piv, k1)
-    for i in range(n):
-        y1[i] = s[i] + dt * k1[i]
-    fxc, fyc = mf_fx_fy_at(p, ld, y1[S_KAPPA_C], math.atan(y1[S_ALPHA_C]))
+    # stage 1: k1 = W^-1 f(y0)
+    r0, r1, r2, r3, r4, r5 = _cm_rhs(u, v, X, Y, K, A, vsx, vsy, auw, sc, q, fxc, fyc)
+    k0, k1, k2, k3, k4, k5 = _cm_solve(
+        r0, r1, r2, r3, r4, r5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22
+    )
+    # stage 2: l = W^-1 (f(y0 + dt k1) - 2 k1)
+    K1 = K + dt * k4
+    A1 = A + dt * k5
+    fxc, fyc = mf_fx_fy_at(p, ld, K1, math.atan(A1))
     if w > 0.0:
         fxc -= w * f0x
         fyc -= w * f0y
-    _contact_mass_rhs(y1, vsx, vsy, auw, sc, q, fxc, fyc, k2)
-    for i in range(n):
-        k2[i] -= 2.0 * k1[i]
-    _lu6_solve(a, piv, k2)
-    for i in range(n):
-        s[i] += dt * (1.5 * k1[i] + 0.5 * k2[i])
+    r0, r1, r2, r3, r4, r5 = _cm_rhs(
+        u + dt * k0, v + dt * k1, X + dt * k2, Y + dt * k3, K1, A1, vsx, vsy, auw, sc, q, fxc, fyc
+    )
+    l0, l1, l2, l3, l4, l5 = _cm_solve(
+        r0 - 2.0 * k0,
+        r1 - 2.0 * k1,
+        r2 - 2.0 * k2,
+        r3 - 2.0 * k3,
+        r4 - 2.0 * k4,
+        r5 - 2.0 * k5,
+        h,
+        e,
+        d,
+        hm,
+        kx,
+        ky,
+        jxk,
+        jxa,
+        jyk,
+        jya,
+        a11,
+        a12,
+        a21,
+        a22,
+    )
+    u += dt * (1.5 * k0 + 0.5 * l0)
+    v += dt * (1.5 * k1 + 0.5 * l1)
+    X += dt * (1.5 * k2 + 0.5 * l2)
+    Y += dt * (1.5 * k3 + 0.5 * l3)
+    K += dt * (1.5 * k4 + 0.5 * l4)
+    A += dt * (1.5 * k5 + 0.5 * l5)
+    s[S_U] = u
+    s[S_V] = v
+    s[S_VSX_C] = X
+    s[S_VSY_C] = Y
+    s[S_KAPPA_C] = K
+    s[S_ALPHA_C] = A
     # rim forces at the new state, eqs (34)-(35); Mz the MF moment at the transient slip
-    fxa = q[Q_C_CX] * (s[S_VSX_C] - vsx) + q[Q_K_CX] * s[S_U]
-    fya = q[Q_C_CY] * (s[S_VSY_C] - vsy) + q[Q_K_CY] * s[S_V]
-    _, _, mz = mf_forces_at(p, ld, s[S_KAPPA_C], math.atan(s[S_ALPHA_C]))
+    fxa = cx * (X - vsx) + kx * u
+    fya = cy * (Y - vsy) + ky * v
+    _, _, mz = mf_forces_at(p, ld, K, math.atan(A))
     if w > 0.0:
         mz -= w * m0z
     return fxa, fya, mz
@@ -740,33 +730,15 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     else:
         ck, ca = _stiffnesses_ld(ld)
         eps = q[Q_EPS_F]
-        # _modified_slips at (u1, v1), (u1 + hu, v1) [kappa' only], (u1, v1 + hv) [alpha' only]
+        # eqs (17), (20) and (14), (19) at (u1, v1) and their slopes d kappa'/d u1,
+        # d tan(alpha')/d v1 from the analytic MF partials (mf_fx_fy_jac)
         x = u1 / sk
         y = v1 / sa
-        hu = 1.0e-6 * sk
-        hv = 1.0e-6 * sa
-        u1h = u1 + hu
-        xh = u1h / sk
-        v1h = v1 + hv
-        yh = v1h / sa
-        fx0 = fy0 = fxh = fyh = 0.0
-        if ld.ok:
-            k0 = mf_limit_kappa(p, x)
-            a0 = mf_limit_alpha(p, math.atan(y))
-            kt0 = mf_kappa_terms(p, ld, k0)
-            at0 = mf_alpha_terms(p, ld, a0)
-            fx0 = mf_fx_combined(p, ld, kt0, a0) * ld.scale
-            fy0 = mf_fy_combined(p, ld, at0, k0, kt0[3])[0] * ld.scale
-            kth = mf_kappa_terms(p, ld, mf_limit_kappa(p, xh))
-            fxh = mf_fx_combined(p, ld, kth, a0) * ld.scale
-            ath = mf_alpha_terms(p, ld, mf_limit_alpha(p, math.atan(yh)))
-            fyh = mf_fy_combined(p, ld, ath, k0, kt0[3])[0] * ld.scale
+        fx0, fy0, dfxk, _, _, dfya = mf_fx_fy_jac(p, ld, x, math.atan(y))
         kt = u1 / _sigma_star(sk, fx0, ck, eps, x)  # eqs (17), (20)
         ta = v1 / _sigma_star(sa, fy0, ca, eps, y)  # eqs (14), (19)
-        kt1 = u1h / _sigma_star(sk, fxh, ck, eps, xh)
-        ta1 = v1h / _sigma_star(sa, fyh, ca, eps, yh)
-        ak = max(auw * (kt1 - kt) / hu, 0.0)
-        aa = max(auw * (ta1 - ta) / hv, 0.0)
+        ak = max(auw * _dslip(x, fx0, dfxk, ck, eps) / sk, 0.0)
+        aa = max(auw * _dslip(y, fy0, dfya / (1.0 + y * y), ca, eps) / sa, 0.0)
         fk = -vsx - auw * kt
         fa = vsy - auw * ta
     u1 = u1 + fk * dt * _phi1(ak * dt)
