@@ -13,6 +13,7 @@ Rules (the same for every config in the package):
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 import math
@@ -48,9 +49,22 @@ def unknown_key_message(key: str, valid: typing.Iterable[str], where: str) -> st
     return f"{where}: unknown key {key!r}{hint} (valid keys: {', '.join(valid)})"
 
 
+_YAML_CACHE: dict = {}  # (path, mtime_ns, size) -> parsed mapping (callers get deep copies)
+
+
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping; errors name the file."""
+    """Read a YAML mapping; errors name the file.
+
+    Parsed files are kept per process, keyed by path, modification time and size (a changed
+    file is read again); every call returns its own deep copy."""
     path = Path(path)
+    try:
+        st = path.stat()
+        key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    except OSError:
+        key = None
+    if key is not None and key in _YAML_CACHE:
+        return copy.deepcopy(_YAML_CACHE[key])
     try:
         text = path.read_text()
     except OSError as exc:
@@ -63,6 +77,10 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+    if key is not None:
+        if len(_YAML_CACHE) > 256:
+            _YAML_CACHE.clear()
+        _YAML_CACHE[key] = copy.deepcopy(data)
     return data
 
 

@@ -90,6 +90,30 @@ def body_accelerations(pv, U, V, W, p, q, r, phi, theta, Fx, Fy, Fz, Mx, My, Mz)
     ``Fx..Mz``: the external forces and moments about O in body axes *without* gravity (tyres,
     normal loads in x/y, suspension, aerodynamics); gravity is added here (module docstring).
     """
+    return body_accelerations_sc(
+        pv,
+        U,
+        V,
+        W,
+        p,
+        q,
+        r,
+        math.sin(phi),
+        math.cos(phi),
+        math.sin(theta),
+        math.cos(theta),
+        Fx,
+        Fy,
+        Fz,
+        Mx,
+        My,
+        Mz,
+    )
+
+
+@njit(cache=True, inline="always")
+def body_accelerations_sc(pv, U, V, W, p, q, r, sph, cph, sth, cth, Fx, Fy, Fz, Mx, My, Mz):
+    """:func:`body_accelerations` with sin/cos of roll and pitch given (the step has them)."""
     mT = pv[PV_MT]
     ms = pv[PV_MS]
     Ixx = pv[PV_IXX]
@@ -102,10 +126,6 @@ def body_accelerations(pv, U, V, W, p, q, r, phi, theta, Fx, Fy, Fz, Mx, My, Mz)
     yG = pv[PV_YG]
     zG = pv[PV_ZG]
     g = pv[PV_G]
-    cph = math.cos(phi)
-    sph = math.sin(phi)
-    cth = math.cos(theta)
-    sth = math.sin(theta)
     gx = -g * sth
     gy = g * sph * cth
     gz = g * cph * cth
@@ -212,10 +232,12 @@ def level_to_body(sph, cph, sth, cth, fx, fy, fz):
 @njit(cache=True)
 def euler_rates(phi, theta, p, q, r):
     """(dphi, dtheta, dpsi) from body rates, z-y-x Euler angles."""
-    sph = math.sin(phi)
-    cph = math.cos(phi)
-    cth = math.cos(theta)
-    tth = math.tan(theta)
+    return euler_rates_sc(math.sin(phi), math.cos(phi), math.cos(theta), math.tan(theta), p, q, r)
+
+
+@njit(cache=True, inline="always")
+def euler_rates_sc(sph, cph, cth, tth, p, q, r):
+    """:func:`euler_rates` with sin/cos of roll, cos/tan of pitch given."""
     dphi = p + (q * sph + r * cph) * tth
     dtheta = q * cph - r * sph
     dpsi = (q * sph + r * cph) / cth
@@ -225,10 +247,14 @@ def euler_rates(phi, theta, p, q, r):
 @njit(cache=True)
 def global_velocity(phi, theta, psi, U, V, W):
     """(dX, dY, dZ): body velocity of O rotated to the global frame, R = Rz(psi) Ry(theta) Rx(phi)."""
-    sph = math.sin(phi)
-    cph = math.cos(phi)
-    sth = math.sin(theta)
-    cth = math.cos(theta)
+    return global_velocity_sc(
+        math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta), psi, U, V, W
+    )
+
+
+@njit(cache=True, inline="always")
+def global_velocity_sc(sph, cph, sth, cth, psi, U, V, W):
+    """:func:`global_velocity` with sin/cos of roll and pitch given."""
     sps = math.sin(psi)
     cps = math.cos(psi)
     dX = U * cps * cth + V * (cps * sth * sph - sps * cph) + W * (cps * sth * cph + sps * sph)
@@ -273,8 +299,12 @@ def sae_to_iso_velocity(vx, vy, delta):
     SAE sign (positive steers right). Returns (uw, vw): velocity along the wheel's ISO-W x
     (forward in the wheel plane) and ISO-W y (left positive): ``vw_iso = -vw_sae``.
     """
-    c = math.cos(delta)
-    s = math.sin(delta)
+    return sae_to_iso_velocity_cs(vx, vy, math.cos(delta), math.sin(delta))
+
+
+@njit(cache=True, inline="always")
+def sae_to_iso_velocity_cs(vx, vy, c, s):
+    """:func:`sae_to_iso_velocity` with ``c, s`` = cos, sin of the steer angle given."""
     uw = vx * c + vy * s
     vw_sae = -vx * s + vy * c
     return uw, -vw_sae
@@ -286,8 +316,12 @@ def iso_to_sae_force(fx, fy_iso, mz_iso, delta):
 
     ``Fy_sae = -Fy_iso``, ``Mz_sae = -Mz_iso``, Fx the same; then rotated by the steer angle.
     """
-    c = math.cos(delta)
-    s = math.sin(delta)
+    return iso_to_sae_force_cs(fx, fy_iso, mz_iso, math.cos(delta), math.sin(delta))
+
+
+@njit(cache=True, inline="always")
+def iso_to_sae_force_cs(fx, fy_iso, mz_iso, c, s):
+    """:func:`iso_to_sae_force` with ``c, s`` = cos, sin of the steer angle given."""
     fy = -fy_iso
     return fx * c - fy * s, fx * s + fy * c, -mz_iso
 

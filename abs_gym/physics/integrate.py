@@ -31,8 +31,7 @@ is symmetric even with the file's ply-steer/conicity shifts.
 
 Numerical health: every step checks the integrated part of the state for NaN/inf and runaway
 bounds and returns the index of the offending slot (-1 if healthy); the Python callers raise
-``SimulationError`` naming the state and the time. The step never allocates except when
-``record`` asks for the transient slips (traces).
+``SimulationError`` naming the state and the time. The step never allocates.
 """
 
 from __future__ import annotations
@@ -55,13 +54,13 @@ from abs_gym.physics.body import (
     PV_G,
     PV_IW,
     PV_MT,
-    body_accelerations,
-    euler_rates,
-    global_velocity,
-    iso_to_sae_force,
+    body_accelerations_sc,
+    euler_rates_sc,
+    global_velocity_sc,
+    iso_to_sae_force_cs,
     level_to_body,
     road_wheel_angles,
-    sae_to_iso_velocity,
+    sae_to_iso_velocity_cs,
 )
 from abs_gym.physics.brakes import MOD_N_STATE, brake_torque, modulator_init, modulator_step
 from abs_gym.physics.magic_formula import mf_effective_radius, mf_unloaded_radius
@@ -119,7 +118,7 @@ from abs_gym.physics.state import (
     S_ZU,
 )
 from abs_gym.physics.suspension import suspension_force, tyre_vertical_force
-from abs_gym.physics.transient import N_TYRE_STATE, transient_slips, tyre_init, tyre_step
+from abs_gym.physics.transient import N_TYRE_STATE, tyre_init, tyre_step_slips
 
 if ABS_N_STATE > ABS_SLOTS:  # pragma: no cover - layout guard
     raise ImportError(
@@ -216,6 +215,25 @@ def health_check(x):
 
 
 @njit(cache=True)
+def pressures_ok(pm):
+    """All master pressures finite and >= 0 (``VehicleBatch.step``'s check: one
+    pass, cheaper per call than NumPy reductions on small arrays)."""
+    for i in range(pm.shape[0]):
+        if not (pm[i] >= 0.0 and math.isfinite(pm[i])):
+            return False
+    return True
+
+
+@njit(cache=True)
+def first_bad(bad):
+    """First row whose health code is >= 0 (a bad slot), or -1."""
+    for i in range(bad.shape[0]):
+        if bad[i] >= 0:
+            return i
+    return -1
+
+
+@njit(cache=True)
 def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record):
     """Advance one vehicle ``x`` (N_STATE) by ``dt`` in place; returns -1 or the bad slot.
 
@@ -223,7 +241,7 @@ def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record)
     TyreParams.pack(); ``q`` = TransientParams.pack(tyre); ``qb`` = BrakeParams.pack();
     ``qa`` = BoschAbsParams.pack() (read only when ``rs[RS_ABS_ON]``); ``cmd_ext`` (4,): modulator commands used when the row's ABS is off (valve mode -1/0/+1 or
     continuous [-1, 1], ``rs[RS_CMD_MODE]``); ``p_master`` [Pa]; ``hand_wheel`` [rad, SAE];
-    ``record``: also compute the transient slips for traces (allocates).
+    ``record``: also write the transient slips (``tyre_step_slips``) for traces.
     """
     model = int(rs[RS_MODEL])
     phi = x[S_PHI]
@@ -245,6 +263,11 @@ def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record)
     fr = pv[PV_FR]
     drag = pv[PV_DRAG]
     d_fl, d_fr = road_wheel_angles(pv, hand_wheel)
+    # the trigonometry of the step, once: steer angles (front), roll and pitch
+    c_fl = math.cos(d_fl)
+    s_fl = math.sin(d_fl)
+    c_fr = math.cos(d_fr)
+    s_fr = math.sin(d_fr)
 
     # ---- valve commands in force ----
     mode = int(rs[RS_CMD_MODE])
@@ -318,12 +341,12 @@ def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record)
         vx = U + qr * zroad - rr * yc
         vy = V + rr * xc - pr * zroad
         if i == 0:
-            delta = d_fl
+            cd, sd_ = c_fl, s_fl
         elif i == 1:
-            delta = d_fr
+            cd, sd_ = c_fr, s_fr
         else:
-            delta = 0.0
-        uw, vw = sae_to_iso_velocity(vx, vy, delta)
+            cd, sd_ = 1.0, 0.0  # cos 0, sin 0
+        uw, vw = sae_to_iso_velocity_cs(vx, vy, cd, sd_)
         if fz > 0.0:
             re = mf_effective_radius(p, fz)
         else:
@@ -344,10 +367,12 @@ def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record)
         mux = rs[RS_MUX + i]
         muy = rs[RS_MUY + i]
         ts = x[S_TYRE + i * N_TYRE_STATE : S_TYRE + (i + 1) * N_TYRE_STATE]
-        fx, fy_m, mz_m = tyre_step(model, ts, uw, side * vw, vsx, fz, 0.0, mux, muy, p, q, dt)
+        fx, fy_m, mz_m, kt, at = tyre_step_slips(
+            model, ts, uw, side * vw, vsx, fz, 0.0, mux, muy, p, q, dt
+        )
         fy = side * fy_m
         mz = side * mz_m
-        fxh, fyh, mzh = iso_to_sae_force(fx, fy, mz, delta)  # road plane, heading frame
+        fxh, fyh, mzh = iso_to_sae_force_cs(fx, fy, mz, cd, sd_)  # road plane, heading frame
         fxb, fyb, fzb = level_to_body(sph, cph, sth, cth, fxh, fyh, 0.0)
         nxb, nyb, _ = level_to_body(sph, cph, sth, cth, 0.0, 0.0, -fz)  # normal load, x/y part
         mxb, myb, mzb = level_to_body(sph, cph, sth, cth, 0.0, 0.0, mzh)
@@ -378,7 +403,6 @@ def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record)
             x[O_KAPPA + i] = 0.0
             x[O_ALPHA + i] = 0.0
         if record:
-            kt, at = transient_slips(model, ts, uw, side * vw, vsx, fz, 0.0, mux, muy, p, q)
             x[O_KAPPA_T + i] = kt
             x[O_ALPHA_T + i] = side * at
         x[O_PCAL + i] = pc
@@ -392,8 +416,8 @@ def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record)
     Fx -= drag * U * abs(U)
 
     # ---- sprung mass, eqs (1)-(6), semi-implicit Euler ----
-    a1, a2, a3, a4, a5, a6 = body_accelerations(
-        pv, U, V, W, pr, qr, rr, phi, theta, Fx, Fy, Fz, Mx, My, Mz
+    a1, a2, a3, a4, a5, a6 = body_accelerations_sc(
+        pv, U, V, W, pr, qr, rr, sph, cph, sth, cth, Fx, Fy, Fz, Mx, My, Mz
     )
     x[O_AX] = a1 - V * rr + W * qr
     x[O_AY] = a2 - W * pr + U * rr
@@ -409,9 +433,9 @@ def step_one(x, rs, pv, p, q, qb, qa, cmd_ext, p_master, hand_wheel, dt, record)
     x[S_P] = pr
     x[S_Q] = qr
     x[S_R] = rr
-    dphi, dtheta, dpsi = euler_rates(phi, theta, pr, qr, rr)
+    dphi, dtheta, dpsi = euler_rates_sc(sph, cph, cth, math.tan(theta), pr, qr, rr)
     psi = x[S_PSI]
-    dX, dY, dZ = global_velocity(phi, theta, psi, U, V, W)
+    dX, dY, dZ = global_velocity_sc(sph, cph, sth, cth, psi, U, V, W)
     x[S_PHI] = phi + dt * dphi
     x[S_THETA] = theta + dt * dtheta
     x[S_PSI] = psi + dt * dpsi

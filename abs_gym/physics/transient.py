@@ -153,6 +153,7 @@ __all__ = [
     "tyre_init",
     "tyre_rhs",
     "tyre_step",
+    "tyre_step_slips",
 ]
 
 # ---- model codes (= TyreModel.code) ----------------------------------------------------------
@@ -591,7 +592,7 @@ def _cm_solve(b0, b1, b2, b3, b4, b5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a
 @njit(cache=True, inline="always")
 def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     """ROS2 (two-stage L-stable Rosenbrock) step of the contact mass model, in place; returns
-    the rim forces at the new state. ``ld``: MF load terms; ``w``: low-speed weight,
+    the rim forces at the new state and the transient slips (kappa', alpha'). ``ld``: MF load terms; ``w``: low-speed weight,
     ``f0x, f0y, m0z`` = MF(0, 0).
 
     The Jacobian of eqs (24)-(29) is exact: its four Magic Formula entries are the analytic
@@ -686,16 +687,17 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     # rim forces at the new state, eqs (34)-(35); Mz the MF moment at the transient slip
     fxa = cx * (X - vsx) + kx * u
     fya = cy * (Y - vsy) + ky * v
-    _, _, mz = mf_forces_at(p, ld, K, math.atan(A))
+    at = math.atan(A)
+    _, _, mz = mf_forces_at(p, ld, K, at)
     if w > 0.0:
         mz -= w * m0z
-    return fxa, fya, mz
+    return fxa, fya, mz, K, at
 
 
 @njit(cache=True, inline="always")
 def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m0z):
     """Exponential (Rosenbrock-)Euler step of the string models, in place; returns the rim
-    forces at the new state. ``ld``: MF load terms; ``w``: low-speed weight,
+    forces at the new state and the transient slips (kappa', alpha') they were evaluated at. ``ld``: MF load terms; ``w``: low-speed weight,
     ``f0x, f0y, m0z`` = MF(0, 0).
 
     The relaxation lengths and stiffnesses (functions of the load only) serve the step and the
@@ -757,8 +759,29 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
         kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, eps, p, ld)
     du1 = -vsx - auw * kt
     dv1 = vsy - auw * ta
-    fx, fy, mz, _, _ = _string_forces(kt, ta, du1, dv1, auw, sk, sa, w, f0x, f0y, m0z, p, q, ld)
-    return fx, fy, mz
+    return _string_forces(kt, ta, du1, dv1, auw, sk, sa, w, f0x, f0y, m0z, p, q, ld)
+
+
+@njit(cache=True)
+def tyre_step_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, dt):
+    """:func:`tyre_step` that also returns the transient slips (kappa', alpha' [rad]) of the new
+    state, those of :func:`transient_slips` (for traces, at no extra cost).
+    """
+    if model < 0 or model >= N_MODELS:
+        raise ValueError("tyre model code must be 0, 1 or 2 (TyreModel.code)")
+    if fz <= 0.0:
+        dec = math.exp(-dt / TAU_AIR)
+        for i in range(N_TYRE_STATE):
+            s[i] *= dec
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+    w = _low_speed_weight(q, abs(uw))
+    f0x = f0y = m0z = 0.0
+    if w > 0.0:  # zero-slip offsets (load and camber only), faded out below v_low
+        f0x, f0y, m0z = mf_forces_at(p, ld, 0.0, 0.0)
+    if model == MODEL_CONTACT_MASS:
+        return _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z)
+    return _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m0z)
 
 
 @njit(cache=True)
@@ -768,24 +791,10 @@ def tyre_step(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, dt):
     Schemes (module docstring): exact exponential (stretched string), exponential
     Rosenbrock-Euler (modified string), L-stable ROS2 (contact mass). The forces are evaluated
     at the new state with this step's inputs. The load-dependent terms of the Magic Formula are
-    evaluated once per step (``mf_load_terms``); no heap allocation for the string models, one
-    scratch buffer for the contact mass.
+    evaluated once per step (``mf_load_terms``); no heap allocation.
     """
-    if model < 0 or model >= N_MODELS:
-        raise ValueError("tyre model code must be 0, 1 or 2 (TyreModel.code)")
-    if fz <= 0.0:
-        dec = math.exp(-dt / TAU_AIR)
-        for i in range(N_TYRE_STATE):
-            s[i] *= dec
-        return 0.0, 0.0, 0.0
-    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
-    w = _low_speed_weight(q, abs(uw))
-    f0x = f0y = m0z = 0.0
-    if w > 0.0:  # zero-slip offsets (load and camber only), faded out below v_low
-        f0x, f0y, m0z = mf_forces_at(p, ld, 0.0, 0.0)
-    if model == MODEL_CONTACT_MASS:
-        return _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z)
-    return _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m0z)
+    fx, fy, mz, _, _ = tyre_step_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, dt)
+    return fx, fy, mz
 
 
 @njit(cache=True)

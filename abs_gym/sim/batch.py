@@ -42,7 +42,13 @@ import numpy as np
 from abs_gym.errors import ConfigError
 from abs_gym.params.enums import TyreModel
 from abs_gym.physics import state as S
-from abs_gym.physics.integrate import init_state, step_batch, step_batch_serial
+from abs_gym.physics.integrate import (
+    first_bad,
+    init_state,
+    pressures_ok,
+    step_batch,
+    step_batch_serial,
+)
 from abs_gym.sim.metrics import reference_path
 from abs_gym.sim.scenarios import PROGRAM_LEN, Scenario, get_scenario
 from abs_gym.sim.simulator import (
@@ -188,14 +194,22 @@ class VehicleBatch:
 
     def step(self, cmd, p_master=None, n_sub: int = 1) -> None:
         """Advance all rows by ``n_sub`` physics steps (module docstring)."""
-        cmd = np.ascontiguousarray(cmd, dtype=np.float64)
+        if not (type(cmd) is np.ndarray and cmd.dtype == np.float64 and cmd.flags.c_contiguous):
+            cmd = np.ascontiguousarray(cmd, dtype=np.float64)
         if cmd.shape != (self.n, 4):
             raise ConfigError(f"cmd must have shape ({self.n}, 4), got {cmd.shape}")
         if p_master is None:
             pm = self._pm_prog
         else:
-            pm = np.ascontiguousarray(np.broadcast_to(p_master, (self.n,)), dtype=np.float64)
-            if np.any(pm < 0) or not np.all(np.isfinite(pm)):
+            pm = p_master
+            if not (
+                type(pm) is np.ndarray
+                and pm.shape == (self.n,)
+                and pm.dtype == np.float64
+                and pm.flags.c_contiguous
+            ):
+                pm = np.ascontiguousarray(np.broadcast_to(p_master, (self.n,)), dtype=np.float64)
+            if not pressures_ok(pm):
                 raise ConfigError("p_master must be finite and >= 0 Pa")
         if isinstance(n_sub, bool) or not isinstance(n_sub, (int, np.integer)) or n_sub < 1:
             raise ConfigError(f"n_sub must be a positive int, got {n_sub!r}")
@@ -219,9 +233,8 @@ class VehicleBatch:
             int(n_sub),
             self.BAD,
         )
-        bad_rows = np.nonzero(self.BAD >= 0)[0]
-        if bad_rows.size:
-            i = int(bad_rows[0])
+        i = first_bad(self.BAD)
+        if i >= 0:
             raise health_error(self.X[i], int(self.BAD[i]), f"row {i}")
 
     # ---- measured signals ----------------------------------------------------------------------

@@ -168,31 +168,33 @@ def traces_from_record(rec: np.ndarray) -> dict:
     forces), fz, p_caliper, brake_torque, r_e, susp_travel, z_unsprung, cmd (valve command).
     """
 
+    cols = np.ascontiguousarray(rec.T)  # one transpose: every trace is then a contiguous copy
+
     def w(base):
-        return rec[:, base : base + 4].copy()
+        return np.ascontiguousarray(cols[base : base + 4].T)
 
     tr = {
-        "t": rec[:, S.S_T].copy(),
-        "X": rec[:, S.S_X].copy(),
-        "Y": rec[:, S.S_Y].copy(),
-        "Z": rec[:, S.S_Z].copy(),
-        "phi": rec[:, S.S_PHI].copy(),
-        "theta": rec[:, S.S_THETA].copy(),
-        "psi": rec[:, S.S_PSI].copy(),
-        "U": rec[:, S.S_U].copy(),
-        "V": rec[:, S.S_V].copy(),
-        "W": rec[:, S.S_W].copy(),
-        "p": rec[:, S.S_P].copy(),
-        "q": rec[:, S.S_Q].copy(),
-        "r": rec[:, S.S_R].copy(),
-        "speed": np.hypot(rec[:, S.S_U], rec[:, S.S_V]),
-        "ax": rec[:, S.O_AX].copy(),
-        "ay": rec[:, S.O_AY].copy(),
-        "distance": rec[:, S.S_DIST].copy(),
-        "p_master": rec[:, S.O_PM].copy(),
-        "hand_wheel": rec[:, S.O_HW].copy(),
-        "delta_FL": rec[:, S.O_DELTA].copy(),
-        "delta_FR": rec[:, S.O_DELTA + 1].copy(),
+        "t": cols[S.S_T].copy(),
+        "X": cols[S.S_X].copy(),
+        "Y": cols[S.S_Y].copy(),
+        "Z": cols[S.S_Z].copy(),
+        "phi": cols[S.S_PHI].copy(),
+        "theta": cols[S.S_THETA].copy(),
+        "psi": cols[S.S_PSI].copy(),
+        "U": cols[S.S_U].copy(),
+        "V": cols[S.S_V].copy(),
+        "W": cols[S.S_W].copy(),
+        "p": cols[S.S_P].copy(),
+        "q": cols[S.S_Q].copy(),
+        "r": cols[S.S_R].copy(),
+        "speed": np.hypot(cols[S.S_U], cols[S.S_V]),
+        "ax": cols[S.O_AX].copy(),
+        "ay": cols[S.O_AY].copy(),
+        "distance": cols[S.S_DIST].copy(),
+        "p_master": cols[S.O_PM].copy(),
+        "hand_wheel": cols[S.O_HW].copy(),
+        "delta_FL": cols[S.O_DELTA].copy(),
+        "delta_FR": cols[S.O_DELTA + 1].copy(),
         "omega": w(S.S_OMEGA),
         "uw": w(S.O_UW),
         "kappa": w(S.O_KAPPA),
