@@ -45,9 +45,9 @@ def _sim(model, controller):
     from abs_gym.sim.simulator import Simulator
 
     sim = Simulator()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     res = sim.run("straight", model, "dry", controller)
-    wall = time.perf_counter() - t0
+    wall = time.process_time() - t0
     return float(res.traces["t"][-1]) / wall
 
 
@@ -64,10 +64,10 @@ def _batch(model, n, sim_seconds):
     pm = np.full(n, 100e5)
     n_calls = max(1, int(round(sim_seconds / (N_SUB * b.dt))))
     b.reset()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for k in range(n_calls):
         b.step(cmds[k % 4], pm, N_SUB)
-    wall = time.perf_counter() - t0
+    wall = time.process_time() - t0
     steps = n_calls * N_SUB * n
     return steps, wall, b.dt
 
@@ -98,12 +98,12 @@ def _env(model):
     env = _ENVS[key]
     a = np.ones(4, np.float32)
     n = QUICK["env_steps"]
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(n):
         _, _, te, tr, _ = env.step(a)
         if te or tr:
             env.reset()
-    return n / (time.perf_counter() - t0)
+    return n / (time.process_time() - t0)
 
 
 def _venv(model, n_envs=256):
@@ -121,10 +121,10 @@ def _venv(model, n_envs=256):
     venv = _ENVS[key]
     a = np.ones((n_envs, 4), np.float32)
     k = QUICK["venv_calls"]
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(k):
         venv.step(a)
-    return k * n_envs / (time.perf_counter() - t0)
+    return k * n_envs / (time.process_time() - t0)
 
 
 def _peer():
@@ -138,9 +138,9 @@ def _peer():
     p = parameters_vehicle2()  # BMW 320i, the vehicle of configs/vehicle/bmw320i.yaml
     x0 = init_mb([0.0, 0.0, 0.0, 70.0 / 3.6, 0.0, 0.0, 0.0], p)
     u = [0.0, -6.0]  # steering rate 0, braking -6 m/s^2
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     solve_ivp(lambda t, x: vehicle_dynamics_mb(x, u, p), (0.0, 1.0), x0, "RK45", max_step=1e-3)
-    return 1.0 / (time.perf_counter() - t0)
+    return 1.0 / (time.process_time() - t0)
 
 
 def measure(item: str):

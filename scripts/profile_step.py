@@ -17,15 +17,22 @@ ABS = ``bosch_step`` divided by the ECU period in steps; body = eqs (1)-(6), Eul
 velocity, the frame conversions of the contact-patch velocities and forces; bookkeeping = health
 check, the two driver programmes, the slip outputs.
 
-Runs against whatever ``abs_gym`` is importable, so the same script profiles an older checkout
-(``PYTHONPATH=<old tree> python scripts/profile_step.py``).
+Runs against whatever ``abs_gym`` is importable. ``--baseline REF`` profiles the kernels of the
+git revision REF (exported as ``python -m abs_gym.bench --baseline`` does) and the current ones in
+alternating subprocesses, ``--rounds`` times, and prints both tables (best of the rounds) and the
+ratio per part.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -292,9 +299,9 @@ def _best(f, args, n_states, repeats):
     f(*args[:-1], 1)  # compile
     best = float("inf")
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         f(*args)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best / (n_states * args[-1]) * 1e6  # us per step
 
 
@@ -328,17 +335,60 @@ def profile(repeats: int = 5, reps: int = 20) -> dict:
     return out
 
 
+def _table(out: dict) -> str:
+    keys = list(next(iter(out.values())))
+    lines = ["| part [us per step] | " + " | ".join(out) + " |", "|---|" + "---|" * len(out)]
+    for k in keys:
+        lines.append(f"| {k} | " + " | ".join(f"{out[m][k]:.3f}" for m in out) + " |")
+    return "\n".join(lines)
+
+
+def _run_side(path: Path, repeats: int, reps: int) -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(path) + os.pathsep + env.get("PYTHONPATH", "")
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--json"]
+    cmd += ["--repeats", str(repeats), "--reps", str(reps)]
+    res = subprocess.run(cmd, cwd=str(path), env=env, capture_output=True, text=True, check=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--reps", type=int, default=20, help="passes over the states per timing")
+    ap.add_argument("--json", action="store_true", help="print the profile as one JSON line")
+    ap.add_argument("--baseline", metavar="REF", help="also profile git revision REF")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating rounds (--baseline)")
     args = ap.parse_args(argv)
+    if args.baseline:
+        from abs_gym.bench import _repo_root, export_ref
+
+        sides = {args.baseline: export_ref(args.baseline), "current": _repo_root()}
+        best: dict = {}
+        for _ in range(args.rounds):
+            for name, path in sides.items():
+                out = _run_side(path, args.repeats, args.reps)
+                if name not in best:
+                    best[name] = out
+                else:
+                    for m in out:
+                        for k in out[m]:
+                            best[name][m][k] = min(best[name][m][k], out[m][k])
+        for name in sides:
+            print(f"{name}:")
+            print(_table(best[name]))
+        ratio = {
+            m: {k: best[args.baseline][m][k] / best["current"][m][k] for k in best["current"][m]}
+            for m in best["current"]
+        }
+        print(f"{args.baseline} / current (speed-up per part):")
+        print(_table(ratio))
+        return
     out = profile(args.repeats, args.reps)
-    keys = list(next(iter(out.values())))
-    print("| part [us per step] | " + " | ".join(out) + " |")
-    print("|---|" + "---|" * len(out))
-    for k in keys:
-        print(f"| {k} | " + " | ".join(f"{out[m][k]:.3f}" for m in out) + " |")
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(_table(out))
 
 
 if __name__ == "__main__":

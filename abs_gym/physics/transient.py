@@ -193,7 +193,6 @@ SIGMA_MIN = 1.0e-3  # floor of the string relaxation lengths [m]
 SIGMA_C_MIN = 2.0e-3  # floor of the contact relaxation length [m]
 TAU_AIR = 0.01  # relaxation time of the states of a lifted wheel (fz <= 0) [s]
 STIFF_MIN = 1.0  # floor of slip/cornering stiffness used as divisors [N]
-_FD_REL = 1.0e-6  # finite-difference step for Magic Formula partials [-]
 _ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
 
@@ -697,12 +696,12 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
 @njit(cache=True, inline="always")
 def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m0z):
     """Exponential (Rosenbrock-)Euler step of the string models, in place; returns the rim
-    forces at the new state and the transient slips (kappa', alpha') they were evaluated at. ``ld``: MF load terms; ``w``: low-speed weight,
-    ``f0x, f0y, m0z`` = MF(0, 0).
+    forces at the new state and the transient slips (kappa', alpha') they were evaluated at.
+    ``ld``: MF load terms; ``w``: low-speed weight, ``f0x, f0y, m0z`` = MF(0, 0).
 
     The relaxation lengths and stiffnesses (functions of the load only) serve the step and the
-    forces; the finite-difference partials of the modified string evaluate only the force they
-    use, sharing the terms of the unperturbed slip (the same operations as ``mf_forces``)."""
+    forces; the modified string's rates d kappa'/d u1, d tan(alpha')/d v1 come from one
+    evaluation with analytic partials (``mf_fx_fy_jac``)."""
     auw = abs(uw)
     vsy = vw
     sk, sa = _string_lengths(p, fz, gamma)
