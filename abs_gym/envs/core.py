@@ -21,9 +21,11 @@ from abs_gym.envs import observation as ob
 from abs_gym.envs.options import EpisodeChoice, OptionSet, parse_options
 from abs_gym.errors import ConfigError
 from abs_gym.params.loading import unknown_key_message
+from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
 from abs_gym.sim.batch import VehicleBatch
 from abs_gym.sim.controllers import BoschAbs
+from abs_gym.sim.scenarios import Scenario, get_scenario
 from abs_gym.sim.simulator import health_error
 
 G = 9.81
@@ -44,7 +46,28 @@ SCORE_METRICS = (
     "wheel_lock_time_s",
 )
 FINAL_FLAGS = ("stopped", "numerical_failure")
-MANOEUVRE_SCENARIO = {"straight": "straight", "turn": "turn"}
+
+
+def manoeuvre_scenarios(
+    turn_hand_wheel_deg: float | None = None, pedal_apply_time: float | None = None
+) -> dict[str, Scenario]:
+    """The env's manoeuvres as scenarios: ``"straight"`` and ``"turn"`` of
+    :mod:`abs_gym.sim.scenarios`, the turn with ``turn_hand_wheel_deg`` [deg] counter-clockwise
+    and both with the driver's pressure ramp ``pedal_apply_time`` [s] (None: the scenarios' own,
+    :data:`~abs_gym.sim.scenarios.TURN_HAND_WHEEL_DEG`, :data:`~abs_gym.sim.scenarios.PEDAL_APPLY_TIME`)."""
+    kw = {}
+    if pedal_apply_time is not None:
+        ta = pedal_apply_time
+        if isinstance(ta, bool) or not isinstance(ta, (int, float)) or not (0.0 < ta <= 2.0):
+            raise ConfigError(f"pedal_apply_time must be in (0, 2] s, got {ta!r}")
+        kw["t_apply"] = float(ta)
+    turn_kw = dict(kw)
+    if turn_hand_wheel_deg is not None:
+        hw = turn_hand_wheel_deg
+        if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
+            raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
+        turn_kw["hand_wheel"] = -math.radians(float(hw))
+    return {"straight": get_scenario("straight", **kw), "turn": get_scenario("turn", **turn_kw)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,6 +135,9 @@ class BrakingCore:
         brakes=None,
         abs_params=None,
         parallel: bool | None = None,
+        friction_scaling: str = DEFAULT_FRICTION_SCALING,
+        turn_hand_wheel_deg: float | None = None,
+        pedal_apply_time: float | None = None,
     ):
         if parallel not in (None, True, False):
             raise ConfigError(f"parallel must be None (auto), True or False, got {parallel!r}")
@@ -133,6 +159,7 @@ class BrakingCore:
         self.channels = int(channels)
         self.privileged = bool(privileged)
         self.options: OptionSet = parse_options(tyre_model, surface, manoeuvre, speed)
+        self.scenarios = manoeuvre_scenarios(turn_hand_wheel_deg, pedal_apply_time)
         self.weights = _weights(reward_weights)
         from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
         from abs_gym.sim.simulator import _param
@@ -149,6 +176,7 @@ class BrakingCore:
             transient=transient,
             brakes=brakes,
             controller=bosch,
+            friction_scaling=friction_scaling,
             **kw,
         )
         self.dt = self.batch.dt
@@ -251,7 +279,7 @@ class BrakingCore:
         for i, ch in zip(rows, choices, strict=True):
             b.configure(
                 i,
-                MANOEUVRE_SCENARIO[ch.manoeuvre],
+                self.scenarios[ch.manoeuvre],
                 ch.tyre_model,
                 ch.surface,
                 abs_on=False,

@@ -10,14 +10,21 @@ Conventions (docs/architecture.md): ISO-W wheel axes (x forward, y left, z up). 
 ``vw`` are the wheel-centre velocities along wheel x and ISO-W y, ``vsx = uw - re*omega`` (eq 30),
 ``vsy = vw`` (eq 31), ``fz >= 0``. Kinematic slips kappa = -vsx/|uw| (eq 32, negative when
 braking) and tan(alpha) = vsy/|uw| (eq 33, positive alpha gives negative Fy). The paper writes the
-right-hand sides of eqs (13), (16) and (27) with the opposite sign to eqs (7), (8), (32), (33) (and
-eq (27) with |V_w| instead of |U_w|); here every relaxation equation is written so that in steady
-state the transient slip equals the kinematic slip of eqs (32)-(33):
+right-hand sides of the lateral eqs (13) (|U_w| alpha = -V_sy) and (27) (-V_sy*, and |V_w| instead
+of |U_w|) with the opposite sign to eqs (7) and (33); the longitudinal eqs (8), (16) (|U_w| kappa =
+-V_sx) and (26) (-V_sx*) agree with eq (32) and are used as printed. Here every relaxation
+equation is written so that in steady state the transient slip equals the kinematic slip of eqs
+(32)-(33):
 
-    sigma_kappa du1/dt + |U| u1 = -sigma_kappa V_sx        eq (8)  (and (16) with sigma*)
-    sigma_alpha dv1/dt + |U| v1 = +sigma_alpha V_sy        eq (7)  (and (13) with sigma*)
-    sigma_c dkappa'/dt + |U| kappa' = -V_sx*                eq (26)
-    sigma_c d(tan alpha')/dt + |U| tan alpha' = +V_sy*      eq (27), |U_w| as in (26)
+    sigma_kappa du1/dt + |U| u1 = -sigma_kappa V_sx        eq (8)  (and (16) with sigma*, as printed)
+    sigma_alpha dv1/dt + |U| v1 = +sigma_alpha V_sy        eq (7)  (and (13) with sigma*, sign of (7))
+    sigma_c dkappa'/dt + |U| kappa' = -V_sx*                eq (26), as printed
+    sigma_c d(tan alpha')/dt + |U| tan alpha' = +V_sy*      eq (27), sign of (33), |U_w| as in (26)
+
+Camber: the models take a camber ``gamma`` (eq (10)'s (1 - PKY3 |gamma|) in sigma_alpha, the
+Magic Formula's camber terms in eq (22)), but the vehicle (``abs_gym.physics.integrate``) always
+passes gamma = 0 -- no kinematic camber is modelled -- so those camber terms never act in a
+simulation; only the single-wheel rig (``run_rig(..., gamma=...)``) exercises them.
 
 The factor sign(U_w) of eq (11) is omitted: with eq (8) as written, u1/sigma_kappa already equals
 kappa of eq (32) in steady state for either direction of travel; the factor would reverse the slip
@@ -53,8 +60,9 @@ which makes kappa'(u1) explicit and monotone increasing (for a force curve below
 tangent), hence unique and well posed; in steady state kappa' = kappa exactly, so the force is the
 steady-state MF force, and sigma* shrinks as the force saturates (large slip or low friction).
 sigma_kappa0, sigma_alpha0 are the load-dependent relaxation lengths of eqs (9)-(10)
-(``mf_relaxation_lengths``; for MF 6.1 files those are eqs (15), (18)), C_Fkappa = Kxk and
-C_Falpha = |Kya| at the current load.
+(``mf_relaxation_lengths``, eq (9) with exp(-PTX3 dfz) as in PAC2002, see there; for MF 6.1 files
+eqs (15), (18) with the load- and pressure-dependent carcass stiffness Cx(Fz), Cy(Fz) of
+``mf_carcass_stiffness``), C_Fkappa = Kxk and C_Falpha = |Kya| at the current load.
 
 Two alternatives (``TransientParams.sigma_star``, ``q[Q_SIGMA_STAR]``): ``"implicit"`` (1), the
 exact fixed point sigma*(kappa') kappa' = u1 with the force at kappa' itself (safeguarded Newton,
@@ -64,7 +72,9 @@ and its steady-state force (slips limited to +-KIN_SLIP_MAX so that they exist a
 which eq (16) is linear in u1 for given inputs and is stepped exactly like the stretched string.
 
 Contact mass: eqs (24)-(29) as the paper writes them, m_c dV_s*/dt = F(kappa', alpha') - c du/dt
-- k u with du/dt = V_sx* - V_sx: the contact mass is tread material in contact, whose ground
+- k u with du/dt = V_sx* - V_sx (k, c from ``q``; for an MF 6.1 file whose carcass comes from the
+file, ``q[Q_K_LOAD]``, k = Cx(Fz), Cy(Fz) at the current load, the carcass of the strings'
+relaxation lengths, and c in proportion when it is the default damp_residual k): the contact mass is tread material in contact, whose ground
 velocity is its slip velocity V_s*. The rim force (34)-(35) includes the carcass damper, so an
 idealised step of the wheel's slip velocity (impossible with a real wheel inertia) gives a force
 jump c dV_sx and a short overshoot that may exceed the friction limit; with a wheel it does not. sigma_c defaults to the half contact length a(Fz) of the MF 6.1 contact
@@ -124,7 +134,7 @@ from numba import njit
 
 from abs_gym.physics.magic_formula import (
     mf_alpha_terms,
-    mf_cornering_stiffness,
+    mf_carcass_stiffness,
     mf_forces,
     mf_forces_at,
     mf_fx_combined,
@@ -136,11 +146,17 @@ from abs_gym.physics.magic_formula import (
     mf_limit_kappa,
     mf_load_terms,
     mf_relaxation_lengths,
-    mf_slip_stiffness,
     mf_unloaded_radius,
     mf_vertical_stiffness,
 )
-from abs_gym.physics.tyre_layout import I_ALPMAX, I_ALPMIN, I_KPUMAX, I_KPUMIN
+from abs_gym.physics.tyre_layout import (
+    I_ALPMAX,
+    I_ALPMIN,
+    I_KPUMAX,
+    I_KPUMIN,
+    I_SURF_KEXP,
+    I_SURF_SIGMA,
+)
 
 __all__ = [
     "MODEL_CONTACT_MASS",
@@ -186,12 +202,15 @@ Q_EPS_F = 8  # eps_F of eqs (14), (17) [-]
 Q_V_LOW = 9  # speed below which the string models' low-speed damping fades in [m/s]
 Q_DAMP_VLOW = 10  # low-speed carcass damping of the string models / carcass stiffness [s]
 Q_SIGMA_STAR = 11  # modified string sigma*: 0 at u1/sigma0, 1 exact fixed point, 2 kinematic slip
-Q_N = 12
+Q_K_LOAD = 12  # 1: k_cx, k_cy are the MF 6.1 file's carcass stiffnesses at the current load, else q
+Q_C_LOAD = 13  # 1 (with Q_K_LOAD): c_cx, c_cy scale with them (damp_residual * k), else constant
+Q_N = 14
 
 # ---- numerical constants -----------------------------------------------------------------------
 SIGMA_MIN = 1.0e-3  # floor of the string relaxation lengths [m]
 SIGMA_C_MIN = 2.0e-3  # floor of the contact relaxation length [m]
 TAU_AIR = 0.01  # relaxation time of the states of a lifted wheel (fz <= 0) [s]
+CARCASS_MIN = 0.01  # floor of a load-dependent carcass stiffness, fraction of its FNOMIN value
 STIFF_MIN = 1.0  # floor of slip/cornering stiffness used as divisors [N]
 _ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
@@ -227,8 +246,45 @@ def _sigma_c(p, q, fz):
 
 
 @njit(cache=True)
-def _string_lengths(p, fz, gamma):
+def _carcass(p, q, fz, ld):
+    """Contact mass carcass (k_cx, k_cy, c_cx, c_cy) at load ``fz``: the values of ``q``, or with
+    ``q[Q_K_LOAD]`` the MF 6.1 file's load-dependent stiffnesses (``mf_carcass_stiffness``,
+    floored at CARCASS_MIN times their FNOMIN values ``q[Q_K_C*]``) and, with ``q[Q_C_LOAD]``,
+    damping in the same proportion; with the "curve_file_sigma" friction scaling times the
+    surface's slip-stiffness factors ``ld.ksx``, ``ld.ksy`` (stiffness and damping)."""
+    kx = q[Q_K_CX]
+    ky = q[Q_K_CY]
+    cx = q[Q_C_CX]
+    cy = q[Q_C_CY]
+    if q[Q_K_LOAD] > 0.5:
+        fx, fy = mf_carcass_stiffness(p, fz)
+        rx = max(fx / kx, CARCASS_MIN)
+        ry = max(fy / ky, CARCASS_MIN)
+        kx *= rx
+        ky *= ry
+        if q[Q_C_LOAD] > 0.5:
+            cx *= rx
+            cy *= ry
+    if p[I_SURF_KEXP] != 0.0 and p[I_SURF_SIGMA] < 0.5:
+        # "curve_file_sigma": the relaxation lengths stay the file's while the slip stiffness
+        # scales with mu, so the carcass C_F/sigma scales with it (as the strings' implied one)
+        kx *= ld.ksx
+        cx *= ld.ksx
+        ky *= ld.ksy
+        cy *= ld.ksy
+    return kx, ky, cx, cy
+
+
+@njit(cache=True)
+def _string_lengths(p, fz, gamma, ld):
+    """The string models' relaxation lengths sigma_kappa0, sigma_alpha0 (eqs 9-10; MF 6.1: 15,
+    18) at load ``fz``; with the "curve" friction scaling (``p[I_SURF_SIGMA]``) they scale with
+    the slip stiffness (factors ``ld.ksx``, ``ld.ksy`` of the MF load terms ``ld``), so that the
+    implied carcass stiffness C_F/sigma stays the tyre's on every surface."""
     sk, sa = mf_relaxation_lengths(p, fz, gamma)
+    if p[I_SURF_SIGMA] > 0.5:
+        sk *= ld.ksx
+        sa *= ld.ksy
     return max(abs(sk), SIGMA_MIN), max(abs(sa), SIGMA_MIN)
 
 
@@ -437,17 +493,11 @@ def _kinematic_lengths(sk0, sa0, ck, ca, eps, auw, vsx, vsy, p, ld):
     return _sigma_star(sk0, fx, ck, eps, kap), _sigma_star(sa0, fy, ca, eps, tal)
 
 
-@njit(cache=True)
-def _stiffnesses(p, fz, gamma):
-    ck = max(abs(mf_slip_stiffness(p, fz)), STIFF_MIN)
-    ca = max(abs(mf_cornering_stiffness(p, fz, gamma)), STIFF_MIN)
-    return ck, ca
-
-
 @njit(cache=True, inline="always")
 def _stiffnesses_ld(ld):
-    """``_stiffnesses`` from the MF load terms: mf_slip_stiffness = kxk scale and
-    mf_cornering_stiffness = kya scale at the same limited load and camber (same operations)."""
+    """(|Kxk|, |Kya|) floored at STIFF_MIN from the MF load terms ``ld``: mf_slip_stiffness and
+    mf_cornering_stiffness at the same limited load and camber (same operations), times the
+    surface's slip-stiffness factors ``ld.ksx``, ``ld.ksy`` (1 with "peak" friction scaling)."""
     kx = ld.kxk * ld.scale if ld.ok else 0.0
     ky = ld.kya * ld.scale if ld.ok else 0.0
     return max(abs(kx), STIFF_MIN), max(abs(ky), STIFF_MIN)
@@ -474,12 +524,13 @@ def _string_forces(kt, ta, du1, dv1, auw, sk, sa, w, f0x, f0y, m0z, p, q, ld):
 
 
 @njit(cache=True, inline="always")
-def _contact_mass_rhs(y, vsx, vsy, auw, sc, q, fxc, fyc, ds):
-    """ds/dt of eqs (24)-(29) at state ``y`` with contact forces (fxc, fyc); returns (fxa, fya)."""
+def _contact_mass_rhs(y, vsx, vsy, auw, sc, q, kc, fxc, fyc, ds):
+    """ds/dt of eqs (24)-(29) at state ``y`` with contact forces (fxc, fyc) and the carcass
+    ``kc`` = (k_cx, k_cy, c_cx, c_cy) of ``_carcass``; returns (fxa, fya)."""
     du = y[S_VSX_C] - vsx  # eq (28)
     dv = y[S_VSY_C] - vsy  # eq (29)
-    fxa = q[Q_C_CX] * du + q[Q_K_CX] * y[S_U]  # eq (34)
-    fya = q[Q_C_CY] * dv + q[Q_K_CY] * y[S_V]  # eq (35)
+    fxa = kc[2] * du + kc[0] * y[S_U]  # eq (34)
+    fya = kc[3] * dv + kc[1] * y[S_V]  # eq (35)
     ds[S_U] = du
     ds[S_V] = dv
     ds[S_VSX_C] = (fxc - fxa) / q[Q_M_C]  # eq (24)
@@ -508,12 +559,12 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
     if model == MODEL_STRETCHED_STRING or model == MODEL_MODIFIED_STRING:
         u1 = s[S_U1]
         v1 = s[S_V1]
-        sk, sa = _string_lengths(p, fz, gamma)
+        sk, sa = _string_lengths(p, fz, gamma, ld)
         if model == MODEL_STRETCHED_STRING:
             kt = u1 / sk  # eq (11) (without sign(U_w), see module docstring)
             ta = v1 / sa  # tan(alpha'), eq (12)
         else:
-            ck, ca = _stiffnesses(p, fz, gamma)
+            ck, ca = _stiffnesses_ld(ld)
             if q[Q_SIGMA_STAR] > 1.5:
                 sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
                 kt = u1 / sks
@@ -538,7 +589,7 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
         fxc -= w * f0x
         fyc -= w * f0y
         mz -= w * m0z
-    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, fxc, fyc, ds)
+    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, _carcass(p, q, fz, ld), fxc, fyc, ds)
     return fxa, fya, mz, kt, at
 
 
@@ -562,13 +613,13 @@ def transient_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
 
 
 @njit(cache=True, inline="always")
-def _cm_rhs(u, v, X, Y, K, A, vsx, vsy, auw, sc, q, fxc, fyc):
-    """Scalar eqs (24)-(29) (as ``_contact_mass_rhs``): (du, dv, dX, dY, dK, dA)/dt."""
+def _cm_rhs(u, v, X, Y, K, A, vsx, vsy, auw, sc, m, kx, ky, cx, cy, fxc, fyc):
+    """Scalar eqs (24)-(29) (as ``_contact_mass_rhs``) with the carcass (kx, ky, cx, cy) of
+    ``_carcass``: (du, dv, dX, dY, dK, dA)/dt."""
     du = X - vsx  # eq (28)
     dv = Y - vsy  # eq (29)
-    fxa = q[Q_C_CX] * du + q[Q_K_CX] * u  # eq (34)
-    fya = q[Q_C_CY] * dv + q[Q_K_CY] * v  # eq (35)
-    m = q[Q_M_C]
+    fxa = cx * du + kx * u  # eq (34)
+    fya = cy * dv + ky * v  # eq (35)
     return du, dv, (fxc - fxa) / m, (fyc - fya) / m, (-X - auw * K) / sc, (Y - auw * A) / sc
 
 
@@ -591,8 +642,8 @@ def _cm_solve(b0, b1, b2, b3, b4, b5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a
 @njit(cache=True, inline="always")
 def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     """ROS2 (two-stage L-stable Rosenbrock) step of the contact mass model, in place; returns
-    the rim forces at the new state and the transient slips (kappa', alpha'). ``ld``: MF load terms; ``w``: low-speed weight,
-    ``f0x, f0y, m0z`` = MF(0, 0).
+    the rim forces at the new state and the transient slips (kappa', alpha'). ``ld``: MF load
+    terms; ``w``: low-speed weight, ``f0x, f0y, m0z`` = MF(0, 0).
 
     The Jacobian of eqs (24)-(29) is exact: its four Magic Formula entries are the analytic
     partials of ``mf_fx_fy_jac`` (one evaluation gives the forces of the first stage and the
@@ -603,10 +654,7 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
     vsy = vw  # eq (31)
     sc = _sigma_c(p, q, fz)
     m = q[Q_M_C]
-    kx = q[Q_K_CX]
-    cx = q[Q_C_CX]
-    ky = q[Q_K_CY]
-    cy = q[Q_C_CY]
+    kx, ky, cx, cy = _carcass(p, q, fz, ld)
     u = s[S_U]
     v = s[S_V]
     X = s[S_VSX_C]
@@ -635,7 +683,9 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
         fxc -= w * f0x
         fyc -= w * f0y
     # stage 1: k1 = W^-1 f(y0)
-    r0, r1, r2, r3, r4, r5 = _cm_rhs(u, v, X, Y, K, A, vsx, vsy, auw, sc, q, fxc, fyc)
+    r0, r1, r2, r3, r4, r5 = _cm_rhs(
+        u, v, X, Y, K, A, vsx, vsy, auw, sc, m, kx, ky, cx, cy, fxc, fyc
+    )
     k0, k1, k2, k3, k4, k5 = _cm_solve(
         r0, r1, r2, r3, r4, r5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22
     )
@@ -647,7 +697,23 @@ def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
         fxc -= w * f0x
         fyc -= w * f0y
     r0, r1, r2, r3, r4, r5 = _cm_rhs(
-        u + dt * k0, v + dt * k1, X + dt * k2, Y + dt * k3, K1, A1, vsx, vsy, auw, sc, q, fxc, fyc
+        u + dt * k0,
+        v + dt * k1,
+        X + dt * k2,
+        Y + dt * k3,
+        K1,
+        A1,
+        vsx,
+        vsy,
+        auw,
+        sc,
+        m,
+        kx,
+        ky,
+        cx,
+        cy,
+        fxc,
+        fyc,
     )
     l0, l1, l2, l3, l4, l5 = _cm_solve(
         r0 - 2.0 * k0,
@@ -704,7 +770,7 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     evaluation with analytic partials (``mf_fx_fy_jac``)."""
     auw = abs(uw)
     vsy = vw
-    sk, sa = _string_lengths(p, fz, gamma)
+    sk, sa = _string_lengths(p, fz, gamma, ld)
     u1 = s[S_U1]
     v1 = s[S_V1]
     ck = ca = eps = 0.0
@@ -822,19 +888,20 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
             fx, fy, _ = _mf(p, fz, kap, math.atan(tal), gamma, mu_x, mu_y, w)
             s[S_KAPPA_C] = kap
             s[S_ALPHA_C] = tal
-            s[S_U] = fx / q[Q_K_CX]
-            s[S_V] = fy / q[Q_K_CY]
+            kc = _carcass(p, q, fz, mf_load_terms(p, fz, gamma, mu_x, mu_y))
+            s[S_U] = fx / kc[0]
+            s[S_V] = fy / kc[1]
         return
     if auw <= 0.0:
         return
-    sk, sa = _string_lengths(p, fz, gamma)
+    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+    sk, sa = _string_lengths(p, fz, gamma, ld)
     kap = -vsx / auw
     tal = vsy / auw
     s[S_U1] = sk * kap
     s[S_V1] = sa * tal
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 1.5:
-        ck, ca = _stiffnesses(p, fz, gamma)
-        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+        ck, ca = _stiffnesses_ld(ld)
         if ld.ok:
             sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
             s[S_U1] = sks * kap
@@ -842,9 +909,8 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         return
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 0.5:
         # exact fixed point: kappa' = kappa, tan alpha' = tan alpha give the deflections directly
-        ck, ca = _stiffnesses(p, fz, gamma)
+        ck, ca = _stiffnesses_ld(ld)
         eps = q[Q_EPS_F]
-        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
         if ld.ok:
             fx, fy = mf_fx_fy_at(p, ld, kap, math.atan(tal))
             s[S_U1] = _g_of_slip(sk, fx, ck, eps, kap)
@@ -852,9 +918,8 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         return
     if model == MODEL_MODIFIED_STRING:
         # Newton iterations on kappa'(u1) = kappa, tan alpha'(v1) = tan alpha (diagonal Jacobian)
-        ck, ca = _stiffnesses(p, fz, gamma)
+        ck, ca = _stiffnesses_ld(ld)
         eps = q[Q_EPS_F]
-        ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
         for _ in range(60):
             u1 = s[S_U1]
             v1 = s[S_V1]
