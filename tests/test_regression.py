@@ -5,8 +5,10 @@ What they guard: a change of the numerics that is meant to be exact in exact ari
 instead of finite-difference Jacobians, block solves, shared trigonometry, ...) must leave the
 open-loop results where they were. The references are the braking distance and the peak wheel
 force (max |F_x| after the brake application) of all 18 open-loop cells (3 tyre models x dry /
-wet / snow x straight / turn, package defaults, dt = 1 ms, no ABS), recorded with the kernels of
-main at 2870ad4 (before issue 14, "Speed"); tolerance 0.1 %. The closed loop with the ABS is not
+wet / snow x straight / turn, package defaults of the one plant, dt = 1 ms, no ABS), recorded with
+the kernels of main at ac49223 (the plant, before the kernels of issue 14 "Speed" were merged);
+tolerance 0.1 %. (Against the first release's kernels, 2870ad4, the same cells under its defaults
+agreed within 3.6e-5 %; docs/performance.md.) The closed loop with the ABS is not
 a smooth function of round-off (threshold crossings), so it is guarded by the reproduction's own
 tolerances (tests/test_paper.py, tests/test_abs_bosch.py), not here; the step-size convergence by
 tests/test_simulator.py (test_convergence_of_the_step and the slow all-cells version).
@@ -23,26 +25,26 @@ from abs_gym import simulate
 
 TOL = 1.0e-3  # 0.1 %
 
-# (scenario, tyre model, surface): (braking distance [m], peak wheel force [N]) at 2870ad4
+# (scenario, tyre model, surface): (braking distance [m], peak wheel force [N]) at ac49223
 REFERENCE = {
-    ("straight", "stretched_string", "dry"): (33.9250464650443, 2692.9402406282798),
-    ("straight", "stretched_string", "wet"): (61.08639462879819, 1503.8017067569783),
-    ("straight", "stretched_string", "snow"): (127.59542720586201, 736.2195907155717),
-    ("straight", "modified_string", "dry"): (34.03461417489675, 2665.5084097256185),
-    ("straight", "modified_string", "wet"): (61.20534747573814, 1497.1841648804277),
-    ("straight", "modified_string", "snow"): (127.71508860720614, 735.2766143114807),
-    ("straight", "contact_mass", "dry"): (33.94359092944511, 2728.641881526426),
-    ("straight", "contact_mass", "wet"): (61.02570617699091, 1549.4634141284637),
-    ("straight", "contact_mass", "snow"): (127.35434027423665, 783.4788200810032),
-    ("turn", "stretched_string", "dry"): (33.621886891590336, 3083.214513367371),
-    ("turn", "stretched_string", "wet"): (60.861622248584915, 1978.4518068360646),
-    ("turn", "stretched_string", "snow"): (122.14907628626608, 628.4276055960144),
-    ("turn", "modified_string", "dry"): (33.68361381844781, 3066.415451605852),
-    ("turn", "modified_string", "wet"): (59.752364230236466, 1386.585873436037),
-    ("turn", "modified_string", "snow"): (122.19461975527007, 631.37310109451),
-    ("turn", "contact_mass", "dry"): (33.59111155849616, 3147.4563319896492),
-    ("turn", "contact_mass", "wet"): (59.645429729310266, 1525.2849797691183),
-    ("turn", "contact_mass", "snow"): (122.20400436475215, 781.8498535384799),
+    ("straight", "stretched_string", "dry"): (31.84696386220771, 2703.8810502998995),
+    ("straight", "stretched_string", "wet"): (53.0384530520347, 1512.9461543206721),
+    ("straight", "stretched_string", "snow"): (103.68369535082309, 739.9960975592775),
+    ("straight", "modified_string", "dry"): (31.915633431663252, 2664.144220589497),
+    ("straight", "modified_string", "wet"): (53.0684213576136, 1504.6609390453175),
+    ("straight", "modified_string", "snow"): (103.69399747990701, 738.9395140336679),
+    ("straight", "contact_mass", "dry"): (31.8199492094957, 2770.4722192856984),
+    ("straight", "contact_mass", "wet"): (52.91820751109053, 1609.6309137686972),
+    ("straight", "contact_mass", "snow"): (103.41212638276637, 852.3918570131841),
+    ("turn", "stretched_string", "dry"): (32.02415003777137, 3248.022782788698),
+    ("turn", "stretched_string", "wet"): (53.46251379060447, 1765.9584805132672),
+    ("turn", "stretched_string", "snow"): (103.79026037165684, 795.47052825648),
+    ("turn", "modified_string", "dry"): (32.08790222898065, 3217.5786400580764),
+    ("turn", "modified_string", "wet"): (53.486895430580645, 1757.1294026874139),
+    ("turn", "modified_string", "snow"): (103.79979872953696, 793.2077791206813),
+    ("turn", "contact_mass", "dry"): (31.99421184093789, 3311.2365531095743),
+    ("turn", "contact_mass", "wet"): (53.34107253504261, 1858.3764698107104),
+    ("turn", "contact_mass", "snow"): (103.5820289459014, 915.2021923115323),
 }
 
 
