@@ -316,7 +316,11 @@ def test_convergence_all_models_slow(scenario, model, surface):
     # first order: 2 % allowed there (docs/convergence.md); so does the contact mass's lock-up
     # overshoot on snow with the "curve" friction scaling (852 / 867 / 879 / 884 N at dt = 1 /
     # 0.5 / 0.25 / 0.125 ms, the distance within 0.01 %)
-    tol = 0.01 if scenario == "straight" and not (model, surface) == ("contact_mass", "snow") else 0.02
+    tol = (
+        0.01
+        if scenario == "straight" and not (model, surface) == ("contact_mass", "snow")
+        else 0.02
+    )
     assert a["peak_wheel_force_N"] == pytest.approx(b["peak_wheel_force_N"], rel=tol)
 
 
