@@ -134,7 +134,10 @@ def export_ref(ref: str, dest_root: Path | None = None) -> Path:
         ).stdout
         dest.mkdir(parents=True, exist_ok=True)
         with tarfile.open(fileobj=io.BytesIO(tar)) as tf:
-            tf.extractall(dest, filter="data")
+            try:
+                tf.extractall(dest, filter="data")
+            except TypeError:  # Python without extraction filters (< 3.10.12)
+                tf.extractall(dest)
         # the installed package finds its configs as the data package abs_gym.configs
         link = dest / "abs_gym" / "configs"
         if not link.exists():
@@ -148,7 +151,6 @@ class _Worker:
     def __init__(self, path: Path):
         env = dict(os.environ)
         env["PYTHONPATH"] = str(path) + os.pathsep + env.get("PYTHONPATH", "")
-        env["NUMBA_NUM_THREADS"] = env.get("NUMBA_NUM_THREADS", "2")
         script = Path(__file__).resolve().parent / "bench_items.py"
         self.path = path
         self.proc = subprocess.Popen(
