@@ -32,7 +32,7 @@ from abs_gym.params.surface import (  # noqa: E402
 )
 from abs_gym.params.tyre import default_tyre  # noqa: E402
 from abs_gym.physics.magic_formula import mf_forces  # noqa: E402
-from abs_gym.tyre_rig import run_rig  # noqa: E402
+from abs_gym.tyre.rig import run_rig  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("stretched_string", "modified_string", "contact_mass")

@@ -14,7 +14,7 @@ from abs_gym.params.tir import read_tir
 from abs_gym.params.tyre import default_tyre
 from abs_gym.physics import magic_formula as mf
 from abs_gym.physics import tyre_layout as L
-from abs_gym.tyre_steady import (
+from abs_gym.tyre.steady import (
     carcass_stiffness,
     cornering_stiffness,
     effective_radius,
@@ -409,7 +409,7 @@ def test_mf_forces_speed_report(sample, record_property):
     kap = np.linspace(-1, 1, n)
     fz = np.full(n, 4850.0)
     fx, fy, mz = (np.empty(n) for _ in range(3))
-    from abs_gym.tyre_steady import _forces_loop
+    from abs_gym.tyre.steady import _forces_loop
 
     ones = np.ones(n)
     zeros = np.zeros(n)

@@ -17,7 +17,7 @@ from abs_gym.params.transient import default_transient
 from abs_gym.params.tyre import default_tyre
 from abs_gym.physics import magic_formula as mf
 from abs_gym.physics import transient as tr
-from abs_gym.tyre_steady import (
+from abs_gym.tyre.steady import (
     carcass_stiffness,
     cornering_stiffness,
     relaxation_lengths,

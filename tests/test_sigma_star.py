@@ -24,7 +24,7 @@ from abs_gym.physics.magic_formula import (
     mf_relaxation_lengths,
     mf_slip_stiffness,
 )
-from abs_gym.tyre_rig import run_rig
+from abs_gym.tyre.rig import run_rig
 from tests.reference import magic_formula_np as mfr
 
 U70 = 70.0 / 3.6

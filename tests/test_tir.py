@@ -16,7 +16,7 @@ from abs_gym.errors import ConfigError, TirFormatError
 from abs_gym.params.tir import REQUIRED, SPECIAL_DEFAULTS, parse_tir, read_tir
 from abs_gym.params.tyre import TyreParams, default_tyre
 from abs_gym.physics import tyre_layout as L
-from abs_gym.tyre_steady import relaxation_lengths, steady_state
+from abs_gym.tyre.steady import relaxation_lengths, steady_state
 
 MINIMAL = """\
 [MODEL]

@@ -19,7 +19,7 @@ from abs_gym.physics.magic_formula import (
     mf_relaxation_lengths,
     mf_slip_stiffness,
 )
-from abs_gym.tyre_rig import run_rig
+from abs_gym.tyre.rig import run_rig
 from tests.reference.transient_np import Model
 
 MODELS = [0, 1, 2]

@@ -15,8 +15,8 @@ from abs_gym.params.surface import Surface, friction_scale, load_surface
 from abs_gym.params.tir import read_tir
 from abs_gym.params.transient import TransientParams, default_transient
 from abs_gym.params.tyre import TyreParams, default_tyre
-from abs_gym.tyre_rig import RigResult, run_rig
-from abs_gym.tyre_steady import (
+from abs_gym.tyre.rig import RigResult, run_rig
+from abs_gym.tyre.steady import (
     carcass_stiffness,
     cornering_stiffness,
     effective_radius,
