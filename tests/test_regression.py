@@ -1,0 +1,57 @@
+"""Tolerance-based regressions of the simulator's results (they replace the bit-identity golden
+``scripts/perf_golden.py`` of the earlier speed work: bits may change, physics may not).
+
+What they guard: a change of the numerics that is meant to be exact in exact arithmetic (analytic
+instead of finite-difference Jacobians, block solves, shared trigonometry, ...) must leave the
+open-loop results where they were. The references are the braking distance and the peak wheel
+force (max |F_x| after the brake application) of all 18 open-loop cells (3 tyre models x dry /
+wet / snow x straight / turn, package defaults of the one plant, dt = 1 ms, no ABS), recorded with
+the kernels of main at ac49223 (the plant, before the kernels of issue 14 "Speed" were merged);
+tolerance 0.1 %. (Against the first release's kernels, 2870ad4, the same cells under its defaults
+agreed within 3.6e-5 %; docs/performance.md.) The closed loop with the ABS is not
+a smooth function of round-off (threshold crossings), so it is guarded by the reproduction's own
+tolerances (tests/test_paper.py, tests/test_abs_bosch.py), not here; the step-size convergence by
+tests/test_simulator.py (test_convergence_of_the_step and the slow all-cells version).
+
+A change that moves the physics on purpose (new defaults, a model change) updates these numbers
+in the same commit and says why.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from abs_gym import simulate
+
+TOL = 1.0e-3  # 0.1 %
+
+# (scenario, tyre model, surface): (braking distance [m], peak wheel force [N]) at ac49223
+REFERENCE = {
+    ("straight", "stretched_string", "dry"): (31.84696386220771, 2703.8810502998995),
+    ("straight", "stretched_string", "wet"): (53.0384530520347, 1512.9461543206721),
+    ("straight", "stretched_string", "snow"): (103.68369535082309, 739.9960975592775),
+    ("straight", "modified_string", "dry"): (31.915633431663252, 2664.144220589497),
+    ("straight", "modified_string", "wet"): (53.0684213576136, 1504.6609390453175),
+    ("straight", "modified_string", "snow"): (103.69399747990701, 738.9395140336679),
+    ("straight", "contact_mass", "dry"): (31.8199492094957, 2770.4722192856984),
+    ("straight", "contact_mass", "wet"): (52.91820751109053, 1609.6309137686972),
+    ("straight", "contact_mass", "snow"): (103.41212638276637, 852.3918570131841),
+    ("turn", "stretched_string", "dry"): (32.02415003777137, 3248.022782788698),
+    ("turn", "stretched_string", "wet"): (53.46251379060447, 1765.9584805132672),
+    ("turn", "stretched_string", "snow"): (103.79026037165684, 795.47052825648),
+    ("turn", "modified_string", "dry"): (32.08790222898065, 3217.5786400580764),
+    ("turn", "modified_string", "wet"): (53.486895430580645, 1757.1294026874139),
+    ("turn", "modified_string", "snow"): (103.79979872953696, 793.2077791206813),
+    ("turn", "contact_mass", "dry"): (31.99421184093789, 3311.2365531095743),
+    ("turn", "contact_mass", "wet"): (53.34107253504261, 1858.3764698107104),
+    ("turn", "contact_mass", "snow"): (103.5820289459014, 915.2021923115323),
+}
+
+
+@pytest.mark.parametrize("cell", sorted(REFERENCE), ids=lambda c: "-".join(c))
+def test_open_loop_cell_unchanged(cell):
+    scen, model, surf = cell
+    d_ref, f_ref = REFERENCE[cell]
+    m = simulate(scen, model, surf).metrics
+    assert m["braking_distance_m"] == pytest.approx(d_ref, rel=TOL)
+    assert m["peak_wheel_force_N"] == pytest.approx(f_ref, rel=TOL)
