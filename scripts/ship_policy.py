@@ -30,6 +30,12 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     for f in ("model.zip", "vecnormalize.pkl", "policy_io.json"):
         shutil.copy2(args.run / "best" / f, out / f)
+    # the saved model carries the run's TensorBoard folder (a path of the training machine)
+    from agents.evaluate import load_sb3_policy
+
+    model = load_sb3_policy(out).model
+    model.tensorboard_log = None
+    model.save(str(out / "model.zip"))
     shutil.copy2(args.run / "config.yaml", out / "config.yaml")
     summary = json.loads((args.run / "summary.json").read_text())
     best = json.loads((args.run / "best" / "eval.json").read_text())
