@@ -14,8 +14,8 @@ import time
 import numpy as np
 from numba import njit
 
+from abs_gym.params.tir import default_tyre
 from abs_gym.params.transient import default_transient
-from abs_gym.params.tyre import default_tyre
 from abs_gym.physics.transient import N_TYRE_STATE, tyre_step
 
 

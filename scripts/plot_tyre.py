@@ -30,7 +30,7 @@ from abs_gym.params.surface import (  # noqa: E402
     load_surface,
     packed_for_scaling,
 )
-from abs_gym.params.tyre import default_tyre  # noqa: E402
+from abs_gym.params.tir import default_tyre  # noqa: E402
 from abs_gym.physics.magic_formula import mf_forces  # noqa: E402
 from abs_gym.tyre.rig import run_rig  # noqa: E402
 

@@ -10,8 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from abs_gym.params.tir import read_tir
-from abs_gym.params.tyre import default_tyre
+from abs_gym.params.tir import default_tyre, read_tir
 from abs_gym.physics import magic_formula as mf
 from abs_gym.physics import tyre_layout as L
 from abs_gym.tyre.steady import (

@@ -12,9 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from abs_gym.params.tir import read_tir
+from abs_gym.params.tir import default_tyre, read_tir
 from abs_gym.params.transient import default_transient
-from abs_gym.params.tyre import default_tyre
 from abs_gym.physics import magic_formula as mf
 from abs_gym.physics import transient as tr
 from abs_gym.tyre.steady import (

@@ -9,7 +9,7 @@ import pytest
 
 from abs_gym.errors import ConfigError
 from abs_gym.params.surface import friction_scale, load_surface
-from abs_gym.params.tyre import default_tyre
+from abs_gym.params.tir import default_tyre
 from abs_gym.physics.magic_formula import mf_effective_radius, mf_forces
 from abs_gym.tyre.rig import (
     RigResult,

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from abs_gym.errors import ConfigError
+from abs_gym.params.tir import default_tyre
 from abs_gym.params.transient import SIGMA_STAR_MODES, default_transient
-from abs_gym.params.tyre import default_tyre
 from abs_gym.physics import transient as tr
 from abs_gym.physics.magic_formula import (
     mf_cornering_stiffness,

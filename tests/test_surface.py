@@ -15,8 +15,7 @@ from abs_gym.params.surface import (
     load_surface,
     surface_names,
 )
-from abs_gym.params.tir import read_tir
-from abs_gym.params.tyre import default_tyre
+from abs_gym.params.tir import default_tyre, read_tir
 from tests.reference import magic_formula_np as ref
 
 TABLE_1 = {"dry": 0.85, "wet": 0.5, "snow": 0.25}

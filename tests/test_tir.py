@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 from abs_gym._paths import config_path
 from abs_gym.errors import ConfigError, TirFormatError
-from abs_gym.params.tir import REQUIRED, SPECIAL_DEFAULTS, parse_tir, read_tir
-from abs_gym.params.tyre import TyreParams, default_tyre
+from abs_gym.params.tir import REQUIRED, SPECIAL_DEFAULTS, default_tyre, parse_tir, read_tir
+from abs_gym.params.tyre import TyreParams
 from abs_gym.physics import tyre_layout as L
 from abs_gym.tyre.steady import relaxation_lengths, steady_state
 

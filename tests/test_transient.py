@@ -10,8 +10,8 @@ import pytest
 from abs_gym.errors import ConfigError
 from abs_gym.params.enums import TyreModel
 from abs_gym.params.loading import from_mapping, replace
+from abs_gym.params.tir import default_tyre
 from abs_gym.params.transient import TransientParams, default_transient
-from abs_gym.params.tyre import default_tyre
 from abs_gym.physics import transient as tr
 from abs_gym.physics.magic_formula import (
     mf_effective_radius,

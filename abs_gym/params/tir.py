@@ -47,12 +47,13 @@ exceptions of :data:`SPECIAL_DEFAULTS`:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
 from pathlib import Path
 
 from abs_gym.errors import ConfigError, TirFormatError
-from abs_gym.params.tyre import TyreParams
+from abs_gym.params.tyre import DEFAULT_TIR, TyreParams
 from abs_gym.physics import tyre_layout as L
 
 REQUIRED: tuple[str, ...] = (
@@ -483,3 +484,11 @@ _NOT_SCALING = {"LONGVL", "LONGITUDINAL_STIFFNESS", "LATERAL_STIFFNESS"}
 def _is_scaling(name: str) -> bool:
     """Scaling factors are the L* names of the [SCALING_COEFFICIENTS] section."""
     return name.startswith("L") and name not in _NOT_SCALING
+
+
+@functools.lru_cache(maxsize=1)
+def default_tyre() -> TyreParams:
+    """The package's default tyre: ``configs/tyre/pac2002_235_60R16.tir`` (PAC2002 sample values)."""
+    from abs_gym._paths import config_path
+
+    return read_tir(config_path("tyre", DEFAULT_TIR))

@@ -1,6 +1,6 @@
 """Tyre parameters: the contents of a `.tir` property file as a frozen dataclass.
 
-Built by :func:`abs_gym.params.tir.read_tir`; :func:`default_tyre` loads the package's default
+Built by :func:`abs_gym.params.tir.read_tir`; :func:`abs_gym.params.tir.default_tyre` loads the package's default
 tyre ``configs/tyre/pac2002_235_60R16.tir``. All coefficients are SI (the reader converts
 ``[UNITS]``), with the documented neutral value where the file does not give one (see
 :mod:`abs_gym.params.tir`). ``pack()`` gives the float64 vector the numba kernels read (layout:
@@ -10,7 +10,6 @@ tyre ``configs/tyre/pac2002_235_60R16.tir``. All coefficients are SI (the reader
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -213,12 +212,3 @@ class TyreParams:
             new[key] = float(v)
             given.add(key)
         return dataclasses.replace(self, coefficients=new, given=frozenset(given))
-
-
-@functools.lru_cache(maxsize=1)
-def default_tyre() -> TyreParams:
-    """The package's default tyre: ``configs/tyre/pac2002_235_60R16.tir`` (PAC2002 sample values)."""
-    from abs_gym._paths import config_path
-    from abs_gym.params.tir import read_tir
-
-    return read_tir(config_path("tyre", DEFAULT_TIR))

@@ -40,8 +40,9 @@ from abs_gym.params.surface import (
     load_surface,
     packed_for_scaling,
 )
+from abs_gym.params.tir import default_tyre
 from abs_gym.params.transient import TransientParams, default_transient, load_transient
-from abs_gym.params.tyre import TyreParams, default_tyre
+from abs_gym.params.tyre import TyreParams
 from abs_gym.params.vehicle import VehicleParams, default_vehicle, load_vehicle
 from abs_gym.physics import state as S
 from abs_gym.physics.integrate import (

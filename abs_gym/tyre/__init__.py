@@ -12,9 +12,9 @@ positive alpha gives negative Fy; SI units.
 
 from abs_gym.params.enums import TyreModel
 from abs_gym.params.surface import Surface, friction_scale, load_surface
-from abs_gym.params.tir import read_tir
+from abs_gym.params.tir import default_tyre, read_tir
 from abs_gym.params.transient import TransientParams, default_transient
-from abs_gym.params.tyre import TyreParams, default_tyre
+from abs_gym.params.tyre import TyreParams
 from abs_gym.tyre.rig import RigResult, run_rig
 from abs_gym.tyre.steady import (
     carcass_stiffness,

@@ -269,7 +269,7 @@ def run_rig(
     if init not in ("zero", "steady"):
         raise ValueError(f"run_rig: init must be 'zero' or 'steady', got {init!r}")
     if params is None:
-        from abs_gym.params.tyre import default_tyre
+        from abs_gym.params.tir import default_tyre
 
         params = default_tyre()
     if transient is None:
