@@ -74,7 +74,7 @@ from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.scenarios import (
     PEDAL_APPLY_TIME,
     TURN_HAND_WHEEL_DEG,
-    get_scenario,
+    braking_scenarios,
     step_pressure,
 )
 from abs_gym.sim.simulator import DEFAULT_DT, Simulator, check_ecu_period
@@ -232,17 +232,8 @@ configs/abs/bosch_v0.yaml with the fastest-wheel speed estimate), kept reproduci
 def study_scenarios(turn_hand_wheel_deg: float, pedal_apply_time_s: float) -> dict:
     """``{"straight": Scenario, "turn": Scenario}`` of the study: the turn at
     ``turn_hand_wheel_deg`` [deg] counter-clockwise, the driver's pressure ramp in
-    ``pedal_apply_time_s`` [s]; both validated."""
-    hw = turn_hand_wheel_deg
-    if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
-        raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
-    ta = pedal_apply_time_s
-    if isinstance(ta, bool) or not isinstance(ta, (int, float)) or not (0.0 < ta <= 2.0):
-        raise ConfigError(f"pedal_apply_time_s must be in (0, 2] s, got {ta!r}")
-    return {
-        "straight": get_scenario("straight", t_apply=float(ta)),
-        "turn": get_scenario("turn", hand_wheel=-math.radians(float(hw)), t_apply=float(ta)),
-    }
+    ``pedal_apply_time_s`` [s] (:func:`abs_gym.sim.scenarios.braking_scenarios`, validated)."""
+    return braking_scenarios(turn_hand_wheel_deg, pedal_apply_time_s)
 
 
 def _abs_params(abs_config):

@@ -25,7 +25,7 @@ from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
 from abs_gym.sim.batch import VehicleBatch
 from abs_gym.sim.controllers import BoschAbs
-from abs_gym.sim.scenarios import Scenario, get_scenario
+from abs_gym.sim.scenarios import Scenario, braking_scenarios
 from abs_gym.sim.simulator import health_error
 
 G = 9.81
@@ -84,23 +84,8 @@ FINAL_FLAGS = ("stopped", "numerical_failure")
 def manoeuvre_scenarios(
     turn_hand_wheel_deg: float | None = None, pedal_apply_time: float | None = None
 ) -> dict[str, Scenario]:
-    """The env's manoeuvres as scenarios: ``"straight"`` and ``"turn"`` of
-    :mod:`abs_gym.sim.scenarios`, the turn with ``turn_hand_wheel_deg`` [deg] counter-clockwise
-    and both with the driver's pressure ramp ``pedal_apply_time`` [s] (None: the scenarios' own,
-    :data:`~abs_gym.sim.scenarios.TURN_HAND_WHEEL_DEG`, :data:`~abs_gym.sim.scenarios.PEDAL_APPLY_TIME`)."""
-    kw = {}
-    if pedal_apply_time is not None:
-        ta = pedal_apply_time
-        if isinstance(ta, bool) or not isinstance(ta, (int, float)) or not (0.0 < ta <= 2.0):
-            raise ConfigError(f"pedal_apply_time must be in (0, 2] s, got {ta!r}")
-        kw["t_apply"] = float(ta)
-    turn_kw = dict(kw)
-    if turn_hand_wheel_deg is not None:
-        hw = turn_hand_wheel_deg
-        if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
-            raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
-        turn_kw["hand_wheel"] = -math.radians(float(hw))
-    return {"straight": get_scenario("straight", **kw), "turn": get_scenario("turn", **turn_kw)}
+    """The env's manoeuvres as scenarios (:func:`abs_gym.sim.scenarios.braking_scenarios`)."""
+    return braking_scenarios(turn_hand_wheel_deg, pedal_apply_time)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -196,6 +196,28 @@ def step_pressure(
 SCENARIOS = {"straight": straight, "turn": turn, "step_pressure": step_pressure}
 
 
+def braking_scenarios(
+    turn_hand_wheel_deg: float | None = None, pedal_apply_time: float | None = None
+) -> dict[str, Scenario]:
+    """The two ABS manoeuvres ``{"straight": ..., "turn": ...}``: the turn with
+    ``turn_hand_wheel_deg`` [deg] counter-clockwise, both with the driver's pressure ramp
+    ``pedal_apply_time`` [s]; None keeps :data:`TURN_HAND_WHEEL_DEG`, :data:`PEDAL_APPLY_TIME`.
+    Both validated (a ConfigError names the argument)."""
+    kw = {}
+    if pedal_apply_time is not None:
+        ta = pedal_apply_time
+        if isinstance(ta, bool) or not isinstance(ta, (int, float)) or not (0.0 < ta <= 2.0):
+            raise ConfigError(f"pedal_apply_time must be in (0, 2] s, got {ta!r}")
+        kw["t_apply"] = float(ta)
+    turn_kw = dict(kw)
+    if turn_hand_wheel_deg is not None:
+        hw = turn_hand_wheel_deg
+        if isinstance(hw, bool) or not isinstance(hw, (int, float)) or not (0.0 < hw <= 540.0):
+            raise ConfigError(f"turn_hand_wheel_deg must be in (0, 540] deg, got {hw!r}")
+        turn_kw["hand_wheel"] = -math.radians(float(hw))
+    return {"straight": straight(**kw), "turn": turn(**turn_kw)}
+
+
 def get_scenario(scenario: str | Scenario, **overrides) -> Scenario:
     """A built-in scenario by name (``straight``, ``turn``, ``step_pressure``) or a Scenario.
 
