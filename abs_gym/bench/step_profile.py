@@ -54,6 +54,25 @@ from abs_gym.physics.body import (
 )
 from abs_gym.physics.brakes import MOD_N_STATE, brake_torque, modulator_step
 from abs_gym.physics.integrate import health_check, interp_program, step_one, wheel_spin_update
+
+try:  # the step with a caller's work array and the four-tyre lanes (issue 14)
+    from abs_gym.physics.integrate import step_ws
+    from abs_gym.physics.transient import Q_V_LOW
+    from abs_gym.physics.tyre_lanes import lanes_cover, tyre_step4, work_array
+
+    HAS_LANES = True
+except ImportError:  # pragma: no cover - baseline trees: step_one, scalar tyre_step
+    HAS_LANES = False
+
+    @njit(cache=False)
+    def work_array(p):
+        return np.empty(1)
+
+    @njit(cache=False)
+    def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record, ws):
+        return step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record)
+
+
 from abs_gym.physics.magic_formula import mf_effective_radius, mf_forces_at, mf_load_terms
 from abs_gym.physics.road import R_HEADER
 from abs_gym.physics.suspension import suspension_force, tyre_vertical_force
@@ -83,12 +102,13 @@ def _t_step(X, rs, pv, p, q, qb, qa, qs, dt, reps):
     x = np.empty(X.shape[1])
     cmd = np.ones(4)
     road = np.zeros(R_HEADER)  # flat uniform road
+    ws = work_array(p)
     acc = 0.0
     for _ in range(reps):
         for k in range(X.shape[0]):
             for m in range(X.shape[1]):
                 x[m] = X[k, m]
-            step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd, 100e5, 0.0, dt, False)
+            step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, 100e5, 0.0, dt, False, ws)
             acc += x[S.S_U]
     return acc
 
@@ -131,6 +151,50 @@ def _t_tyre(X, rs, p, q, model, dt, reps):
                 )
                 acc += fx + fy + mz
     return acc
+
+
+if HAS_LANES:
+
+    @njit(cache=False)
+    def _t_tyre_lanes(X, rs, p, q, model, dt, reps):
+        """tyre_step x 4 as the step runs it: the four-tyre lanes where they cover the wheels
+        (rolling, loaded), else the scalar tyre_step."""
+        s = np.empty(N_TYRE_STATE)
+        ws = work_array(p)
+        cover = lanes_cover(model, p, q)
+        acc = 0.0
+        for _ in range(reps):
+            for k in range(X.shape[0]):
+                x = X[k]
+                lanes = cover
+                for i in range(4):
+                    uw, vw, vsx, fz = _tyre_inputs(x, i, rs[S.RS_TYRE_SIDE + i])
+                    ws[i] = uw
+                    ws[4 + i] = vw
+                    ws[8 + i] = vsx
+                    ws[12 + i] = fz
+                    ws[16 + i] = rs[S.RS_MUX + i]
+                    ws[20 + i] = rs[S.RS_MUY + i]
+                    if not (fz > 0.0 and abs(uw) >= q[Q_V_LOW] and abs(uw) > 0.0):
+                        lanes = False
+                if lanes:
+                    for i in range(4):
+                        for m in range(N_TYRE_STATE):
+                            ws[24 + 4 * m + i] = x[S.S_TYRE + i * N_TYRE_STATE + m]
+                    tyre_step4(model, ws, q, dt)
+                    for i in range(4):
+                        acc += ws[48 + i] + ws[52 + i] + ws[56 + i]
+                    continue
+                for i in range(4):
+                    base = S.S_TYRE + i * N_TYRE_STATE
+                    for m in range(N_TYRE_STATE):
+                        s[m] = x[base + m]
+                    fx, fy, mz = tyre_step(
+                        model, s, ws[i], ws[4 + i], ws[8 + i], ws[12 + i], 0.0, ws[16 + i],
+                        ws[20 + i], p, q, dt,
+                    )  # fmt: skip
+                    acc += fx + fy + mz
+        return acc
 
 
 @njit(cache=False)
@@ -317,7 +381,8 @@ def profile(repeats: int = 5, reps: int = 20) -> dict:
             _t_step, (X, rs, pv, p, q, qb, qa, SensorParams().pack(), sim.dt, reps), n, repeats
         )
         r["whole step"] -= _best(_t_copy, (X, reps), n, repeats)
-        r["tyre_step x4"] = _best(_t_tyre, (X, rs, p, q, code, sim.dt, reps), n, repeats)
+        t_tyre = _t_tyre_lanes if HAS_LANES else _t_tyre
+        r["tyre_step x4"] = _best(t_tyre, (X, rs, p, q, code, sim.dt, reps), n, repeats)
         r["MF load terms x4"] = _best(_t_mf_load, (X, rs, p, reps), n, repeats)
         r["MF load + 1 evaluation x4"] = _best(_t_mf_eval, (X, rs, p, reps), n, repeats)
         r["suspension"] = _best(_t_susp, (X, pv, p, reps), n, repeats)

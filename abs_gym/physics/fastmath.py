@@ -4,7 +4,7 @@ vectorise (packed ymm/zmm code across the four wheels or across batch rows).
 Why: the PyPI llvmlite has no SVML, so a loop that calls ``math.sin``/``math.atan`` stays scalar
 (one libm call per element). These functions are plain arithmetic, one division (atan),
 ``np.floor``, comparisons that become selects, and one integer-to-float bit cast (exp), all of
-which LLVM's loop vectoriser handles. Each is ``inline="always"``.
+which LLVM's loop vectoriser handles. Each is inlined by LLVM (``LANE_INLINE``).
 
 Method (our own fits, ``scripts/fit_fastmath.py``: weighted least squares on 400 Chebyshev
 nodes in 50-digit arithmetic, i.e. near-minimax in the relative error):
@@ -92,7 +92,19 @@ LN2_LO = 1.9082149292705877e-10
 EXP_LO = -708.0
 EXP_HI = 709.0
 
-__all__ = ["atan_f", "cos_f", "exp_f", "sin_f", "sincos_f"]
+__all__ = ["LANE_INLINE", "atan_f", "cos_f", "exp_f", "sin_f", "sincos_f"]
+
+LANE_INLINE = {
+    "cache": True,
+    "forceinline": True,
+    "error_model": "numpy",
+    "fastmath": {"contract", "arcp", "nsz"},
+}
+"""Options of the helpers of the lane kernels: inlined by LLVM (``forceinline``: the
+``alwaysinline`` attribute), not by numba's IR-level ``inline="always"``, whose nested IR copies
+made a four-tyre kernel take ~10 min to compile; no division checks (``error_model="numpy"``:
+the checks are branches that keep a loop from vectorising); FMA contraction. Not
+'nnan'/'ninf': NaN must propagate to the health check."""
 
 
 @intrinsic
@@ -111,7 +123,7 @@ def _bits_to_float(typingctx, i):
     return sig, codegen
 
 
-@njit(cache=True, inline="always")
+@njit(**LANE_INLINE)
 def atan_f(x):
     """atan(x), branch-free (module docstring)."""
     t = abs(x)
@@ -138,7 +150,7 @@ def atan_f(x):
     return math.copysign(y, x)
 
 
-@njit(cache=True, inline="always")
+@njit(**LANE_INLINE)
 def _reduce_pio2(x):
     """(r, k): x = k pi/2 + r, |r| <= pi/4 (Cody-Waite, three parts)."""
     k = np.floor(x * TWO_OVER_PI + 0.5)
@@ -146,7 +158,7 @@ def _reduce_pio2(x):
     return r, k
 
 
-@njit(cache=True, inline="always")
+@njit(**LANE_INLINE)
 def _sin_cos_poly(r):
     z = r * r
     s = S5
@@ -164,7 +176,7 @@ def _sin_cos_poly(r):
     return r + r * z * s, (1.0 - 0.5 * z) + z * z * c
 
 
-@njit(cache=True, inline="always")
+@njit(**LANE_INLINE)
 def sincos_f(x):
     """(sin x, cos x), branch-free, one reduction (module docstring)."""
     r, k = _reduce_pio2(x)
@@ -178,7 +190,7 @@ def sincos_f(x):
     return sv, cv
 
 
-@njit(cache=True, inline="always")
+@njit(**LANE_INLINE)
 def sin_f(x):
     """sin(x), branch-free (module docstring)."""
     r, k = _reduce_pio2(x)
@@ -188,7 +200,7 @@ def sin_f(x):
     return -v if n >= 2.0 else v
 
 
-@njit(cache=True, inline="always")
+@njit(**LANE_INLINE)
 def cos_f(x):
     """cos(x), branch-free (module docstring)."""
     r, k = _reduce_pio2(x)
@@ -198,7 +210,7 @@ def cos_f(x):
     return -v if (n == 1.0 or n == 2.0) else v
 
 
-@njit(cache=True, inline="always")
+@njit(**LANE_INLINE)
 def exp_f(x):
     """exp(x) for x in [-708, 709] (limited to that range; NaN stays NaN), branch-free."""
     xr = EXP_HI if x > EXP_HI else (EXP_LO if x < EXP_LO else x)

@@ -146,13 +146,46 @@ from abs_gym.physics.state import (
     S_ZU,
 )
 from abs_gym.physics.suspension import suspension_force, tyre_vertical_force
-from abs_gym.physics.transient import N_TYRE_STATE, tyre_init, tyre_step_slips
+from abs_gym.physics.transient import N_TYRE_STATE, Q_V_LOW, tyre_init, tyre_step_slips
+from abs_gym.physics.tyre_lanes import (
+    W_AT,
+    W_FX,
+    W_FY,
+    W_FZ,
+    W_KT,
+    W_LANES,
+    W_MUX,
+    W_MUY,
+    W_MZ,
+    W_P,
+    W_S,
+    W_UW,
+    W_VSX,
+    W_VW,
+    lanes_cover,
+    tyre_step4,
+    work_array,
+)
 
 if ABS_N_STATE > ABS_SLOTS:  # pragma: no cover - layout guard
     raise ImportError(
         f"abs_bosch.ABS_N_STATE = {ABS_N_STATE} exceeds the {ABS_SLOTS} slots reserved in "
         "abs_gym.physics.state; raise ABS_SLOTS"
     )
+
+# step_ws's per-wheel values after the lane blocks of the work array (4 slots each)
+W_RE = W_LANES  # effective rolling radius [m]
+W_TD = W_LANES + 4  # drive torque [N m]
+W_TF = W_LANES + 8  # friction torque (brake + rolling resistance) [N m]
+W_FS = W_LANES + 12  # suspension force [N]
+W_ZR = W_LANES + 16  # road depth below the corner [m]
+W_CD = W_LANES + 20  # cos, sin of the road-wheel angle
+W_SD = W_LANES + 24
+W_PC = W_LANES + 28  # caliper pressure [Pa]
+W_TB = W_LANES + 32  # brake torque [N m]
+W_VWR = W_LANES + 36  # V_w (vehicle side, not mirrored) [m/s]
+if W_VWR + 4 > W_P:  # pragma: no cover - layout guard
+    raise ImportError("tyre_lanes.W_P leaves too few slots for integrate's work array")
 
 # runaway bounds of the health check (far outside anything a car does)
 MAX_SPEED = 120.0  # |U|, |V| [m/s]
@@ -302,9 +335,22 @@ def sensors_output(x, qs, dt):
 
 @njit(cache=True)
 def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt, record):
+    """Advance one vehicle ``x`` (N_STATE) by ``dt`` in place; returns -1 or the bad slot
+    (:func:`step_ws` with a work array of its own; loops call ``step_ws`` with one work array
+    for all their steps)."""
+    ws = work_array(p)
+    return step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt, record, ws)
+
+
+@njit(cache=True)
+def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt, record, ws):
     """Advance one vehicle ``x`` (N_STATE) by ``dt`` in place; returns -1 or the bad slot.
 
-    ``rs``: the row settings (``state.RS_*``); ``pv`` = VehicleParams.pack(); ``p`` =
+    ``ws``: work array of ``tyre_lanes.work_array(p)`` (a copy of ``p`` in it; the other slots
+    are scratch, irrelevant on entry): the four
+    wheels' tyre inputs and outputs as struct-of-arrays blocks, so that the four tyres are
+    stepped as SIMD lanes (``tyre_lanes.tyre_step4``) when they all roll with load (else the
+    scalar ``tyre_step_slips`` per wheel). ``rs``: the row settings (``state.RS_*``); ``pv`` = VehicleParams.pack(); ``p`` =
     TyreParams.pack(); ``q`` = TransientParams.pack(tyre); ``qb`` = BrakeParams.pack();
     ``qa`` = BoschAbsParams.pack() (read only when ``rs[RS_ABS_ON]``); ``road`` = the packed
     friction map and road profile (:mod:`abs_gym.physics.road`; ``pack_road(None, None, None)``
@@ -384,7 +430,8 @@ def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, d
         x[O_SUSP + i] = zc - x[S_ZU + i]
         x[O_UW + i] = dzc - x[S_WU + i]  # scratch: travel rate (overwritten below)
 
-    # ---- pass 2: forces per corner, wheels, unsprung masses ----
+    # ---- pass 2: per corner, the inputs of the tyres (suspension, load, contact-patch
+    # velocity, brakes, mid-step wheel speed) into the lane blocks of ws ----
     tone_ring = qs[QS_KIND] == KIND_TONE_RING
     t0 = x[S_T]
     # the road under the contact points: friction map (kind_map) and profile (rough)
@@ -400,12 +447,8 @@ def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, d
     if mapped:
         cps = math.cos(x[S_PSI])
         sps = math.sin(x[S_PSI])
-    Fx = 0.0
-    Fy = 0.0
-    Fz = 0.0
-    Mx = 0.0
-    My = 0.0
-    Mz = 0.0
+    v_low = q[Q_V_LOW]
+    lanes = lanes_cover(model, p, q)
     for i in range(4):
         base = PV_CORNER + i * PV_CORNER_STRIDE
         xc = pv[base + C_X]
@@ -416,10 +459,6 @@ def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, d
         f_s = suspension_force(pv, i, s, sd) + pv[base + C_ARB] * (s - x[O_SUSP + j])
         zu = x[S_ZU + i]
         wu = x[S_WU + i]
-        # suspension on the body (along body z, pushing up) and its moments about O
-        Fz -= f_s
-        Mx -= yc * f_s
-        My += xc * f_s
         # contact patch: road depth below the corner in body z, velocity, ISO-W conversion
         zc = Z - xc * sth + yc * cth * sph
         if mapped:
@@ -471,12 +510,74 @@ def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, d
         else:
             mux = rs[RS_MUX + i]
             muy = rs[RS_MUY + i]
-        ts = x[S_TYRE + i * N_TYRE_STATE : S_TYRE + (i + 1) * N_TYRE_STATE]
-        fx, fy_m, mz_m, kt, at = tyre_step_slips(
-            model, ts, uw, side * vw, vsx, fz, 0.0, mux, muy, p, q, dt
-        )
-        fy = side * fy_m
-        mz = side * mz_m
+        auw = abs(uw)
+        if not (fz > 0.0 and auw >= v_low and auw > 0.0):
+            lanes = False  # lifted or slow wheel: the scalar step (low-speed damper, fade)
+        ws[W_UW + i] = uw
+        ws[W_VW + i] = side * vw
+        ws[W_VSX + i] = vsx
+        ws[W_FZ + i] = fz
+        ws[W_MUX + i] = mux
+        ws[W_MUY + i] = muy
+        ws[W_RE + i] = re
+        ws[W_TD + i] = t_drive
+        ws[W_TF + i] = t_fric
+        ws[W_FS + i] = f_s
+        ws[W_ZR + i] = zroad
+        ws[W_CD + i] = cd
+        ws[W_SD + i] = sd_
+        ws[W_PC + i] = pc
+        ws[W_TB + i] = tb
+        ws[W_VWR + i] = vw
+
+    # ---- the four tyres: one lane call, or the scalar step per wheel ----
+    if lanes:
+        for i in range(4):
+            for m in range(N_TYRE_STATE):
+                ws[W_S + m * 4 + i] = x[S_TYRE + i * N_TYRE_STATE + m]
+        tyre_step4(model, ws, q, dt)
+        for i in range(4):
+            for m in range(N_TYRE_STATE):
+                x[S_TYRE + i * N_TYRE_STATE + m] = ws[W_S + m * 4 + i]
+    else:
+        for i in range(4):
+            ts = x[S_TYRE + i * N_TYRE_STATE : S_TYRE + (i + 1) * N_TYRE_STATE]
+            fx, fy_m, mz_m, kt, at = tyre_step_slips(
+                model, ts, ws[W_UW + i], ws[W_VW + i], ws[W_VSX + i], ws[W_FZ + i], 0.0,
+                ws[W_MUX + i], ws[W_MUY + i], p, q, dt,
+            )  # fmt: skip
+            ws[W_FX + i] = fx
+            ws[W_FY + i] = fy_m
+            ws[W_MZ + i] = mz_m
+            ws[W_KT + i] = kt
+            ws[W_AT + i] = at
+
+    # ---- pass 3: per corner, the forces on the body, wheel spin, unsprung mass, outputs ----
+    Fx = 0.0
+    Fy = 0.0
+    Fz = 0.0
+    Mx = 0.0
+    My = 0.0
+    Mz = 0.0
+    for i in range(4):
+        base = PV_CORNER + i * PV_CORNER_STRIDE
+        xc = pv[base + C_X]
+        yc = pv[base + C_Y]
+        f_s = ws[W_FS + i]
+        # suspension on the body (along body z, pushing up) and its moments about O
+        Fz -= f_s
+        Mx -= yc * f_s
+        My += xc * f_s
+        side = rs[RS_TYRE_SIDE + i]
+        fx = ws[W_FX + i]
+        fy = side * ws[W_FY + i]
+        mz = side * ws[W_MZ + i]
+        fz = ws[W_FZ + i]
+        cd = ws[W_CD + i]
+        sd_ = ws[W_SD + i]
+        zroad = ws[W_ZR + i]
+        re = ws[W_RE + i]
+        t_drive = ws[W_TD + i]
         fxh, fyh, mzh = iso_to_sae_force_cs(fx, fy, mz, cd, sd_)  # road plane, heading frame
         fxb, fyb, fzb = level_to_body(sph, cph, sth, cth, fxh, fyh, 0.0)
         nxb, nyb, _ = level_to_body(sph, cph, sth, cth, 0.0, 0.0, -fz)  # normal load, x/y part
@@ -488,12 +589,15 @@ def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, d
         My += zroad * fxb - xc * fzb + myb
         Mz += xc * fyb - yc * fxb + mzb
         # wheel spin over the whole step with the new rim force, stick/slip friction
+        om = x[S_OMEGA + i]
         t_act = -fx * re + t_drive
-        x[S_OMEGA + i] = wheel_spin_update(om, t_act, t_fric, iw, dt)
+        x[S_OMEGA + i] = wheel_spin_update(om, t_act, ws[W_TF + i], iw, dt)
         if tone_ring:
             ss = x[S_SENS + i * SN_N : S_SENS + (i + 1) * SN_N]
             tone_ring_edges(ss, qs, i, om, x[S_OMEGA + i], t0, dt)
         # unsprung mass, vertical (semi-implicit Euler)
+        zu = x[S_ZU + i]
+        wu = x[S_WU + i]
         mu_ = pv[base + C_MU]
         wu_new = wu + dt * (g + (f_s - fz) / mu_)
         x[S_WU + i] = wu_new
@@ -503,18 +607,19 @@ def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, d
         x[O_FY + i] = fy
         x[O_MZ + i] = mz
         x[O_FZ + i] = fz
+        uw = ws[W_UW + i]
         auw = abs(uw)
         if auw > LOW_SPEED_SLIP:
-            x[O_KAPPA + i] = -vsx / auw  # eq (32)
-            x[O_ALPHA + i] = math.atan(vw / auw)  # eq (33)
+            x[O_KAPPA + i] = -ws[W_VSX + i] / auw  # eq (32)
+            x[O_ALPHA + i] = math.atan(ws[W_VWR + i] / auw)  # eq (33)
         else:
             x[O_KAPPA + i] = 0.0
             x[O_ALPHA + i] = 0.0
         if record:
-            x[O_KAPPA_T + i] = kt
-            x[O_ALPHA_T + i] = side * at
-        x[O_PCAL + i] = pc
-        x[O_TB + i] = tb
+            x[O_KAPPA_T + i] = ws[W_KT + i]
+            x[O_ALPHA_T + i] = side * ws[W_AT + i]
+        x[O_PCAL + i] = ws[W_PC + i]
+        x[O_TB + i] = ws[W_TB + i]
         x[O_RE + i] = re
         x[O_UW + i] = uw
         if i == 2:
@@ -601,11 +706,12 @@ def run_one(
     Returns (steps done, rows recorded, bad slot or -1).
     """
     n_rec = 0
+    ws = work_array(p)
     for k in range(n_steps):
         t = x[S_T] + 0.5 * dt  # driver programmes sampled at mid-step (second order)
         hw = interp_program(st, sv, t)
         pm = interp_program(pt, pvv, t)
-        bad = step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, True)
+        bad = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, True, ws)
         if bad >= 0:
             return k + 1, n_rec, bad
         if (k + 1) % rec_every == 0 and n_rec < rec.shape[0]:
@@ -631,13 +737,14 @@ def step_row(x, rs, pv, p, q, qb, qa, road, qs, st, sv, pt, pvv, cmd, pm_given, 
     mid-step; ``pm_given >= 0`` overrides the pressure programme. Returns -1 or the bad slot.
     Public so that fused kernels (the env's physics + task step) use this one copy.
     """
+    ws = work_array(p)
     for _ in range(n_sub):
         t = x[S_T] + 0.5 * dt  # driver programmes sampled at mid-step (second order)
         hw = interp_program(st, sv, t)
         pm = pm_given
         if pm < 0.0:
             pm = interp_program(pt, pvv, t)
-        b = step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, False)
+        b = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, False, ws)
         if b >= 0:
             return b
     return -1

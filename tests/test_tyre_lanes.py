@@ -1,0 +1,93 @@
+"""The vehicle step's four-tyre lane kernel (abs_gym.physics.tyre_lanes.tyre_step4) against the
+scalar tyre_step_slips, for the three transient models: new states, rim forces and transient
+slips equal to round-off (the lanes use the polynomial transcendentals of fastmath, ~3e-16).
+Compile-heavy (the lane kernel of each model ~1 min on a cold cache): slow suite."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from abs_gym.params.surface import packed_for_scaling
+from abs_gym.params.tir import read_tir
+from abs_gym.params.transient import default_transient
+from abs_gym.physics import transient as tr
+from abs_gym.physics import tyre_lanes as tl
+from tests.test_mf_lanes import _mf61_file
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def sample(sample_tir):
+    return read_tir(sample_tir)
+
+
+@pytest.fixture(scope="module")
+def mf61(sample_tir, tmp_path_factory):
+    extra = "\n".join(["INFLPRES = 250000", "[EXTRA_MF61]", "PPX1 = -0.3", "PPY1 = -0.5"])
+    return read_tir(_mf61_file(sample_tir, tmp_path_factory.mktemp("mf61t"), extra))
+
+
+def _state(model, rng):
+    s = np.zeros(tr.N_TYRE_STATE)
+    if model == tr.MODEL_CONTACT_MASS:
+        s[:] = [
+            rng.uniform(-0.01, 0.01),
+            rng.uniform(-0.005, 0.005),
+            rng.uniform(-5.0, 1.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-0.9, 0.1),
+            rng.uniform(-0.1, 0.1),
+        ]
+    else:
+        s[:2] = [rng.uniform(-0.05, 0.02), rng.uniform(-0.02, 0.02)]
+    return s
+
+
+@pytest.mark.parametrize("model", [0, 1, 2])
+@pytest.mark.parametrize("which", ["sample", "mf61"])
+@pytest.mark.parametrize("scaling", ["peak", "curve", "curve_file_sigma"])
+def test_tyre_step4_equals_scalar(request, model, which, scaling):
+    tp = request.getfixturevalue(which)
+    p = packed_for_scaling(tp.pack(), scaling)
+    q = dataclasses.replace(default_transient(), sigma_star="kinematic").pack(tp)
+    assert tl.lanes_cover(model, p, q)
+    rng = np.random.default_rng(11 + model)
+    dt = 1e-3
+    for _ in range(40):
+        ws = tl.work_array(p)
+        want = []
+        for i in range(4):
+            uw = rng.uniform(1.0, 40.0) * rng.choice([-1.0, 1.0])
+            vw = rng.uniform(-2.0, 2.0)
+            vsx = rng.uniform(-1.2, 0.3) * abs(uw)
+            fz = rng.uniform(10.0, 12000.0)
+            mux, muy = rng.uniform(0.1, 1.2, 2)
+            s = _state(model, rng)
+            for k, v in enumerate((uw, vw, vsx, fz, mux, muy)):
+                ws[4 * k + i] = v
+            ws[tl.W_S + 4 * np.arange(6) + i] = s
+            f = tr.tyre_step_slips(model, s, uw, vw, vsx, fz, 0.0, mux, muy, p, q, dt)
+            want.append((s.copy(), np.array(f)))
+        tl.tyre_step4(model, ws, q, dt)
+        for i, (s, f) in enumerate(want):
+            got_s = ws[tl.W_S + 4 * np.arange(6) + i]
+            got_f = ws[[tl.W_FX + i, tl.W_FY + i, tl.W_MZ + i, tl.W_KT + i, tl.W_AT + i]]
+            np.testing.assert_allclose(got_s, s, rtol=1e-9, atol=1e-13)
+            np.testing.assert_allclose(got_f, f, rtol=1e-9, atol=1e-7)
+
+
+def test_cover(sample):
+    p = sample.pack()
+    q = default_transient().pack(sample)
+    explicit = dataclasses.replace(default_transient(), sigma_star="explicit").pack(sample)
+    assert tl.lanes_cover(0, p, q) and tl.lanes_cover(2, p, q)
+    assert not tl.lanes_cover(1, p, explicit)
+    p2 = p.copy()
+    from abs_gym.physics import tyre_layout as L
+
+    p2[L.I_SURF_KEXP] = 0.5
+    assert not tl.lanes_cover(0, p2, q)
