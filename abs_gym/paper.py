@@ -205,6 +205,12 @@ def _default_sigma_star() -> str:
     return default_transient().sigma_star
 
 
+def _default_cm_damping() -> float:
+    from abs_gym.params.transient import default_transient
+
+    return float(default_transient().damp_residual)
+
+
 PROFILES = {
     "default": {
         "friction_scaling": DEFAULT_FRICTION_SCALING,
@@ -213,6 +219,7 @@ PROFILES = {
         "ms_sigma_star": _default_sigma_star(),
         "abs_config": "bosch.yaml",
         "dt": DEFAULT_DT,
+        "cm_damping": _default_cm_damping(),
     },
     "v0": {
         "friction_scaling": "peak",
@@ -221,6 +228,7 @@ PROFILES = {
         "ms_sigma_star": "explicit",
         "abs_config": "bosch_v0.yaml",
         "dt": DEFAULT_DT,
+        "cm_damping": _default_cm_damping(),
     },
 }
 """Settings of the reproduction. ``default``: the package defaults, the paper's system as best
@@ -252,11 +260,14 @@ def study_simulators(
     friction_scaling: str = DEFAULT_FRICTION_SCALING,
     ms_sigma_star: str = "explicit",
     dt: float = DEFAULT_DT,
+    cm_damping: float | None = None,
 ) -> dict:
     """``{(surface, model): Simulator}`` of the study with the default car, brakes and
     transient parameters, the friction scaling ``friction_scaling``
     (:data:`abs_gym.params.surface.FRICTION_SCALINGS`, applied per wheel inside the kernels), the
-    modified string's ``sigma_star`` and the physics step ``dt`` [s]; settings equal to the
+    modified string's ``sigma_star``, the physics step ``dt`` [s] and, when given, the carcass
+    damping of the contact mass ``cm_damping`` (``TransientParams.damp_residual`` [s], c = value x
+    carcass stiffness; only the contact mass has a carcass damper); settings equal to the
     defaults share one Simulator."""
     from abs_gym.params.transient import SIGMA_STAR_MODES
 
@@ -266,6 +277,12 @@ def study_simulators(
             f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, got {ms_sigma_star!r}"
         )
     sim = Simulator(dt=dt, friction_scaling=friction_scaling)
+    if cm_damping is not None:
+        if not (math.isfinite(cm_damping) and cm_damping >= 0.0):
+            raise ConfigError(f"cm_damping must be a finite number >= 0 [s], got {cm_damping!r}")
+        tr = dataclasses.replace(sim.transient, damp_residual=float(cm_damping))
+        sim = Simulator(vehicle=sim.vehicle, tyre=sim.tyre, transient=tr, brakes=sim.brakes,
+                        dt=dt, friction_scaling=friction_scaling)  # fmt: skip
     ms_tr = dataclasses.replace(sim.transient, sigma_star=ms_sigma_star)
     ms_sim = sim
     if ms_tr != sim.transient:
@@ -287,6 +304,7 @@ def run_study(
     profile: str = "default",
     dt: float | None = None,
     pedal_apply_time_s: float | None = None,
+    cm_damping: float | None = None,
 ) -> dict:
     """Run the study; returns ``{"runs": {(scenario, model, surface, abs): Result}, "step":
     {model: Result}, "step_setup": dict, "quick": bool, "settings": dict}``.
@@ -302,7 +320,9 @@ def run_study(
     ``abs_config``: the Bosch ABS parameters (a file name in ``configs/abs/``, a path or a
     ``BoschAbsParams``).
     ``dt``: the physics step [s] (default :data:`abs_gym.sim.simulator.DEFAULT_DT`; the ABS ECU
-    period must be a whole multiple of it)."""
+    period must be a whole multiple of it).
+    ``cm_damping``: the contact mass's carcass damping, ``TransientParams.damp_residual`` [s]
+    (c = value x carcass stiffness; docs/paper.md, "The step test and the carcass damping")."""
     from tqdm import tqdm
 
     if profile not in PROFILES:
@@ -311,10 +331,11 @@ def run_study(
     for k, v in (("friction_scaling", friction_scaling), ("turn_hand_wheel_deg",
                  turn_hand_wheel_deg), ("ms_sigma_star", ms_sigma_star),
                  ("abs_config", abs_config), ("dt", dt),
-                 ("pedal_apply_time_s", pedal_apply_time_s)):  # fmt: skip
+                 ("pedal_apply_time_s", pedal_apply_time_s), ("cm_damping", cm_damping)):  # fmt: skip
         if v is not None:
             st[k] = v
-    sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"], st["dt"])
+    cm = None if st["cm_damping"] == _default_cm_damping() else float(st["cm_damping"])
+    sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"], st["dt"], cm)
     scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])
     ctrl = BoschAbs(_abs_params(st["abs_config"]))
     check_ecu_period(np.asarray(ctrl.packed, dtype=np.float64), st["dt"])
@@ -878,6 +899,15 @@ def main(argv=None) -> int:
         metavar="SECONDS",
         help="physics step (default 0.001; the 2 ms ECU period must be a whole multiple of it)",
     )
+    ap.add_argument(
+        "--cm-damping",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help=f"carcass damping of the contact mass, c = SECONDS x carcass stiffness (default "
+        f"{_default_cm_damping():g}, MF-Swift's DAMP_RESIDUAL; 0.0045 = TMeasy's xi = 0.5 rule, "
+        "docs/paper.md)",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     study = run_study(
@@ -890,6 +920,7 @@ def main(argv=None) -> int:
         profile=args.profile,
         dt=args.dt,
         pedal_apply_time_s=args.pedal_apply_time,
+        cm_damping=args.cm_damping,
     )
     tabs = tables(study)
     write_tables(tabs, out)
@@ -900,7 +931,8 @@ def main(argv=None) -> int:
             f"Settings: profile '{st['profile']}': friction scaling '{st['friction_scaling']}', "
             f"turn hand-wheel {st['turn_hand_wheel_deg']:g} deg, pedal ramp "
             f"{st['pedal_apply_time_s']:g} s, modified string sigma* '{st['ms_sigma_star']}', "
-            f"ABS {st['abs_config']}, dt {st['dt'] * 1e3:g} ms (package defaults: "
+            f"ABS {st['abs_config']}, dt {st['dt'] * 1e3:g} ms, contact-mass carcass damping "
+            f"{st['cm_damping']:g} s (package defaults: "
             + ", ".join(str(v) for v in PROFILES["default"].values())
             + ").\n\n"
         )

@@ -334,6 +334,7 @@ def test_v0_profile_reproduces_the_first_release():
         "ms_sigma_star": "explicit",
         "abs_config": "bosch_v0.yaml",
         "dt": 0.001,
+        "cm_damping": 0.002,
         "profile": "v0",
     }
     t = paper.tables(study)
@@ -381,3 +382,52 @@ def test_profile_and_overrides_are_validated():
         paper.run_study(quick=True, progress=False, profile="fast")
     with pytest.raises(ConfigError, match="ms_sigma_star must be one of"):
         paper.run_study(quick=True, progress=False, ms_sigma_star="exact")
+
+
+def test_cli_contact_mass_damping(tmp_path):
+    """--cm-damping sets the contact mass's carcass damping (c = value x stiffness) and nothing
+    else: the string models' distances and step test are unchanged, the contact mass's settling
+    time falls (0.0045 s: full step test CM 0.099 s < MS 0.109 s, docs/paper.md), and the value
+    is in the settings line."""
+    import csv
+
+    def rows(folder):
+        with open(folder / "step_test.csv") as fh:
+            st = {r["model"]: float(r["settling_time_s"]) for r in csv.DictReader(fh)}
+        with open(folder / "table2.csv") as fh:
+            d = {r["model"]: float(r["dry_m"]) for r in csv.DictReader(fh)}
+        return st, d
+
+    base, damped = tmp_path / "base", tmp_path / "damped"
+    assert paper.main(["--quick", "--out", str(base), "--no-progress"]) == 0
+    argv = ["--quick", "--out", str(damped), "--no-progress", "--cm-damping", "0.0045"]
+    assert paper.main(argv) == 0
+    assert "contact-mass carcass damping 0.0045 s" in (damped / "tables.md").read_text()
+    (st0, d0), (st1, d1) = rows(base), rows(damped)
+    for mo in ("stretched_string", "modified_string"):
+        assert st1[mo] == st0[mo] and d1[mo] == d0[mo]
+    assert st1["contact_mass"] < 0.9 * st0["contact_mass"]
+
+
+@pytest.mark.parametrize("bad", [-0.001, float("nan"), float("inf")])
+def test_contact_mass_damping_is_validated(bad):
+    from abs_gym.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="cm_damping must be a finite number >= 0"):
+        paper.study_simulators("curve", "kinematic", cm_damping=bad)
+
+
+def test_speed_band_distances_of_a_constant_deceleration():
+    """studies.ss_turn_penalty.band_distances: at a constant deceleration a the distance covered
+    while the speed falls from hi to lo is (hi^2 - lo^2) / (2 a)."""
+    from types import SimpleNamespace
+
+    from studies.ss_turn_penalty import BANDS, band_distances
+
+    a, v0, t_b, dt = 8.0, 19.0, 0.5, 1e-4
+    t = np.arange(0.0, t_b + v0 / a, dt)
+    v = np.where(t < t_b, v0, v0 - a * (t - t_b))
+    d = band_distances(SimpleNamespace(traces={"t": t, "speed": v}), t_b)
+    hi = [v0, *BANDS[1:-1]]
+    want = [(h * h - lo * lo) / (2 * a) for h, lo in zip(hi, BANDS[1:], strict=True)]
+    assert d == pytest.approx(want, abs=2 * v0 * dt)
