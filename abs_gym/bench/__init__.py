@@ -15,6 +15,9 @@ Modes (and the public functions behind them):
   ``--baseline REF`` REF's and the current kernels alternating (:func:`compare_profiles`).
 * ``lanes``: the scalar Magic Formula against the vectorised lane kernel, ns per tyre
   (:mod:`abs_gym.bench.mf_lanes`, issue 14 spike).
+* ``lfdm``: our step outside the tyre forces against the LFDM 24-DOF vehicle's whole step, run
+  alternately (``--lfdm PATH`` to its ``timingTest``, built outside the repository;
+  :mod:`abs_gym.bench.peer_lfdm`).
 
 Method and the figures measured with them: docs/performance.md. The training throughput (PPO
 on the batched env, torch threads) is a command of the training layer,

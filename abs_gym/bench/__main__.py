@@ -8,7 +8,7 @@ import json
 from abs_gym import bench
 from abs_gym.bench.tyre_step import MODELS
 
-MODES = ("kernels", "vehicle", "env", "tyre", "profile", "lanes")
+MODES = ("kernels", "vehicle", "env", "tyre", "profile", "lanes", "lfdm")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -36,6 +36,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--models", default=",".join(MODELS), help="env, tyre, vehicle: tyre models")
     ap.add_argument("--sizes", default="1,16,64,256", help="env: VectorEnv sizes")
     ap.add_argument("--steps", type=int, default=20000, help="tyre: vehicle steps per run")
+    ap.add_argument(
+        "--lfdm", metavar="PATH", default=None, help="lfdm: LFDM's timingTest executable"
+    )
     return ap
 
 
@@ -75,6 +78,13 @@ def main(argv=None) -> None:
                 ml.lanes_benchmark(r), ml.functions_benchmark(r), ml.string_step_benchmark(r)
             )
         )
+    elif args.mode == "lfdm":
+        from abs_gym.bench import peer_lfdm
+
+        if not args.lfdm:
+            raise SystemExit("mode lfdm needs --lfdm PATH (LFDM's timingTest executable)")
+        out = peer_lfdm.compare_outside(args.lfdm, args.rounds or 3, args.repeats or 5, args.reps)
+        print(json.dumps(out) if args.json else peer_lfdm.outside_table(out))
     elif args.mode == "vehicle":
         s = args.sim_seconds or 5.0
         for m in models:
