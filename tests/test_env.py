@@ -346,3 +346,25 @@ def test_soak_random_actions_all_combinations(mode):
             ended += int(info["_numerical_failure"].sum())
         seen.update(zip(info["tyre_model"], info["surface"], info["manoeuvre"], strict=True))
     assert len(seen) == 18 and ended > n
+
+
+def test_step_infos_are_independent_and_follow_the_episode():
+    """The per-episode part of ``info`` is built once per episode (speed), but every step returns
+    a fresh dict: changing one does not change the next, and a reset brings the new choices."""
+    env = AbsBrakingEnv(tyre_model="random", surface="random", action_mode="continuous")
+    _, info0 = env.reset(seed=3)
+    a = np.ones(4, np.float32)
+    _, _, _, _, i1 = env.step(a)
+    i1["tyre_model"] = "changed"
+    i1["faults"].append("changed")
+    _, r2, _, _, i2 = env.step(a)
+    assert i2["tyre_model"] == info0["tyre_model"] and i2["faults"] == info0["faults"]
+    terms = [v for k, v in i2.items() if k.startswith("reward_")]
+    assert terms and sum(terms) == pytest.approx(r2)
+    seen = set()
+    for s in range(12):
+        _, info = env.reset(seed=100 + s)
+        _, _, _, _, i = env.step(a)
+        assert (i["tyre_model"], i["surface"]) == (info["tyre_model"], info["surface"])
+        seen.add((i["tyre_model"], i["surface"]))
+    assert len(seen) > 1

@@ -59,6 +59,7 @@ SCORE_METRICS = (
     "wheel_lock_time_s",
 )
 FINAL_FLAGS = ("stopped", "numerical_failure")
+_TERM_KEYS = tuple(f"reward_{name}" for name in K.TERM_NAMES)
 
 
 def manoeuvre_scenarios(
@@ -230,6 +231,7 @@ class BrakingCore:
         self.failed = np.zeros(n, dtype=bool)
         self.errors: list[str | None] = [None] * n
         self.choices: list[EpisodeChoice | None] = [None] * n
+        self._choice_infos: list[dict | None] = [None] * n  # per episode, built on first use
         self._kappa_peak = np.zeros((n, 4))
         self._peak_cache: dict = {}
 
@@ -360,6 +362,7 @@ class BrakingCore:
             self.failed[i] = False
             self.errors[i] = None
             self.choices[i] = ch
+            self._choice_infos[i] = None
             self._kappa_peak[i] = self._peak_slips(i, x)
 
     def _peak_slips(self, i: int, x: np.ndarray) -> np.ndarray:
@@ -418,22 +421,26 @@ class BrakingCore:
     # ---- info ------------------------------------------------------------------------------------
 
     def choice_info(self, i: int) -> dict[str, Any]:
-        ch = self.choices[i]
-        return {
-            "tyre_model": ch.tyre_model.value,
-            "surface": ch.surface.name,
-            "manoeuvre": ch.manoeuvre,
-            "mu": float(ch.surface.mu),
-            "initial_speed_mps": float(self.batch.scenario(i).v0),
-            "road": "flat" if ch.road is None else f"ISO 8608 {ch.road.iso_class}",
-            "sensor": self.batch.row_sensor(i).kind,
-            "cell": ch.cell,
-            "faults": [f.describe() for f in ch.faults],
-        }
+        """The episode's choices of row ``i`` (a fresh dict per call; built once per episode)."""
+        c = self._choice_infos[i]
+        if c is None:
+            ch = self.choices[i]
+            c = {
+                "tyre_model": ch.tyre_model.value,
+                "surface": ch.surface.name,
+                "manoeuvre": ch.manoeuvre,
+                "mu": float(ch.surface.mu),
+                "initial_speed_mps": float(self.batch.scenario(i).v0),
+                "road": "flat" if ch.road is None else f"ISO 8608 {ch.road.iso_class}",
+                "sensor": self.batch.row_sensor(i).kind,
+                "cell": ch.cell,
+                "faults": [f.describe() for f in ch.faults],
+            }
+            self._choice_infos[i] = c
+        return {**c, "faults": list(c["faults"])}
 
     def terms_info(self, i: int) -> dict[str, float]:
-        t = self.TERMS[i]
-        return {f"reward_{name}": float(t[k]) for k, name in enumerate(K.TERM_NAMES)}
+        return dict(zip(_TERM_KEYS, self.TERMS[i].tolist(), strict=True))
 
     def final_info(self, i: int) -> dict[str, Any]:
         """Episode score (added to ``info`` at the episode's end)."""
