@@ -154,9 +154,33 @@ def from_mapping(cls: type[T], mapping: Mapping[str, Any] | None, where: str = "
         raise ConfigError(f"{where}: {exc}") from exc
 
 
+_LOAD_CACHE: dict = {}  # (cls, path, mtime_ns, size, where) -> frozen dataclass instance
+
+
 def load(cls: type[T], path: str | Path) -> T:
-    """Load ``cls`` from a YAML file strictly."""
-    return from_mapping(cls, read_yaml(path), where=str(path))
+    """Load ``cls`` from a YAML file strictly.
+
+    Frozen dataclasses are kept per process like the parsed YAML (keyed by class, path,
+    modification time and size; a changed file is loaded again) and shared: they are
+    immutable. ``Simulator.run`` loads the controller and surface files on every run, and
+    building them (type hints, checks) cost ~1 ms per run (issue 14)."""
+    p = Path(path)
+    frozen = dataclasses.is_dataclass(cls) and cls.__dataclass_params__.frozen  # type: ignore[attr-defined]
+    key = None
+    if frozen:
+        try:
+            st = p.stat()
+            key = (cls, str(p.resolve()), st.st_mtime_ns, st.st_size, str(path))
+        except OSError:
+            key = None
+    if key is not None and key in _LOAD_CACHE:
+        return _LOAD_CACHE[key]
+    obj = from_mapping(cls, read_yaml(path), where=str(path))
+    if key is not None:
+        if len(_LOAD_CACHE) > 256:
+            _LOAD_CACHE.clear()
+        _LOAD_CACHE[key] = obj
+    return obj
 
 
 def resolve_params(

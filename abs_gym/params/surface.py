@@ -170,6 +170,9 @@ def friction_scale(
     fz = float(fz)
     p = packed_for_scaling(params.pack(), scaling)
     mu = surface.mu
+    key = (p.tobytes(), fz, float(mu))
+    if key in _SCALE_CACHE:  # a pure function of the packed tyre, load and mu (~2 ms each)
+        return _SCALE_CACHE[key]
     m = [1.0, 1.0]
     for axis in range(2):
         done = False
@@ -188,7 +191,13 @@ def friction_scale(
                 f"friction_scale: cannot scale {which} of {params.name} to mu = {mu} at "
                 f"Fz = {fz} N (peak friction did not converge)"
             )
+    if len(_SCALE_CACHE) > 1024:
+        _SCALE_CACHE.clear()
+    _SCALE_CACHE[key] = (m[0], m[1])
     return m[0], m[1]
+
+
+_SCALE_CACHE: dict = {}  # friction_scale results per process (packed tyre, load, mu)
 
 
 RELAXATION_SCALINGS = ("scaled", "file")

@@ -75,6 +75,7 @@ from abs_gym.physics.brakes import (
     modulator_init,
     modulator_step_faulty,
 )
+from abs_gym.physics.fastmath import atan_f
 from abs_gym.physics.magic_formula import mf_effective_radius, mf_unloaded_radius
 from abs_gym.physics.road import MU_STRIDE, R_KIND, R_MU, R_PROF_N, road_height, road_region
 from abs_gym.physics.sensors import (
@@ -245,9 +246,18 @@ def wheel_spin_update(om, t_active, t_friction, iw, dt):
 @njit(cache=True)
 def health_check(x):
     """-1 if the integrated state is finite and inside the runaway bounds, else the slot index."""
-    tot = 0.0
-    for k in range(N_DYN):
-        tot += x[k]
+    # the sum is finite iff every slot is (or it overflowed: then the scan finds none); four
+    # partial sums, so that the additions do not wait on each other
+    t0 = t1 = t2 = t3 = 0.0
+    n4 = N_DYN - N_DYN % 4
+    for k in range(0, n4, 4):
+        t0 += x[k]
+        t1 += x[k + 1]
+        t2 += x[k + 2]
+        t3 += x[k + 3]
+    for k in range(n4, N_DYN):
+        t0 += x[k]
+    tot = (t0 + t1) + (t2 + t3)
     if not math.isfinite(tot):
         for k in range(N_DYN):
             if not math.isfinite(x[k]):
@@ -611,7 +621,7 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
         auw = abs(uw)
         if auw > LOW_SPEED_SLIP:
             x[O_KAPPA + i] = -ws[W_VSX + i] / auw  # eq (32)
-            x[O_ALPHA + i] = math.atan(ws[W_VWR + i] / auw)  # eq (33)
+            x[O_ALPHA + i] = atan_f(ws[W_VWR + i] / auw)  # eq (33)
         else:
             x[O_KAPPA + i] = 0.0
             x[O_ALPHA + i] = 0.0
@@ -693,14 +703,14 @@ def init_state(x, rs, pv, p, q, qa, qs, v0):
 
 @njit(cache=True)
 def run_one(
-    x, rs, pv, p, q, qb, qa, road, qs, st, sv, pt, pvv, cmd, dt, n_steps, rec_every, rec,
+    x, rs, pv, p, q, qb, qa, road, qs, st, sv, pt, pvv, cmd, dt, n_steps, rec_every, rec, slots,
     t_min_stop,
     v_stop,
 ):  # fmt: skip
     """Run one vehicle with its hand-wheel program (st, sv) and master-pressure program
     (pt, pvv) for at most ``n_steps`` with the constant modulator commands ``cmd`` (4,) (used
-    when the row's ABS is off; +1 = apply: no ABS); copy the state into ``rec`` every
-    ``rec_every`` steps.
+    when the row's ABS is off; +1 = apply: no ABS); copy the state slots ``slots`` (int64)
+    into the rows of ``rec`` every ``rec_every`` steps.
 
     Stops early once ``t >= t_min_stop`` and the speed ``hypot(U, V) < v_stop``.
     Returns (steps done, rows recorded, bad slot or -1).
@@ -715,15 +725,15 @@ def run_one(
         if bad >= 0:
             return k + 1, n_rec, bad
         if (k + 1) % rec_every == 0 and n_rec < rec.shape[0]:
-            for m in range(x.shape[0]):
-                rec[n_rec, m] = x[m]
+            for m in range(slots.shape[0]):
+                rec[n_rec, m] = x[slots[m]]
             n_rec += 1
         if x[S_T] >= t_min_stop:
             sp = math.hypot(x[S_U], x[S_V])
             if sp < v_stop:
                 if n_rec < rec.shape[0] and (k + 1) % rec_every != 0:
-                    for m in range(x.shape[0]):
-                        rec[n_rec, m] = x[m]
+                    for m in range(slots.shape[0]):
+                        rec[n_rec, m] = x[slots[m]]
                     n_rec += 1
                 return k + 1, n_rec, -1
     return n_steps, n_rec, -1

@@ -194,6 +194,55 @@ class Result:
         )
 
 
+_TRACE_SCALARS = {
+    "t": S.S_T,
+    "X": S.S_X,
+    "Y": S.S_Y,
+    "Z": S.S_Z,
+    "phi": S.S_PHI,
+    "theta": S.S_THETA,
+    "psi": S.S_PSI,
+    "U": S.S_U,
+    "V": S.S_V,
+    "W": S.S_W,
+    "p": S.S_P,
+    "q": S.S_Q,
+    "r": S.S_R,
+    "ax": S.O_AX,
+    "ay": S.O_AY,
+    "distance": S.S_DIST,
+    "p_master": S.O_PM,
+    "hand_wheel": S.O_HW,
+    "delta_FL": S.O_DELTA,
+    "delta_FR": S.O_DELTA + 1,
+}
+_TRACE_WHEELS = {
+    "omega": S.S_OMEGA,
+    "uw": S.O_UW,
+    "kappa": S.O_KAPPA,
+    "alpha": S.O_ALPHA,
+    "kappa_t": S.O_KAPPA_T,
+    "alpha_t": S.O_ALPHA_T,
+    "fx": S.O_FX,
+    "fy": S.O_FY,
+    "mz": S.O_MZ,
+    "fz": S.O_FZ,
+    "p_caliper": S.O_PCAL,
+    "brake_torque": S.O_TB,
+    "r_e": S.O_RE,
+    "susp_travel": S.O_SUSP,
+    "z_unsprung": S.S_ZU,
+    "cmd": S.S_CMD,
+    "omega_measured": S.S_WSS,
+}
+TRACE_SLOTS = np.array(
+    list(_TRACE_SCALARS.values()) + [b + i for b in _TRACE_WHEELS.values() for i in range(4)],
+    dtype=np.int64,
+)
+"""The state slots the traces are made of (``traces_from_slots``): what ``Simulator.run``
+records per step unless the states are kept."""
+
+
 def traces_from_record(rec: np.ndarray) -> dict:
     """Trace dict from recorded state rows (n, N_STATE). Units SI; angles rad; pressures Pa.
 
@@ -204,52 +253,20 @@ def traces_from_record(rec: np.ndarray) -> dict:
     forces), fz, p_caliper, brake_torque, r_e, susp_travel, z_unsprung, cmd (valve command),
     omega_measured (the wheel speeds the ECU reads: the sensor model's output) [rad/s].
     """
+    return traces_from_slots(np.asarray(rec)[:, TRACE_SLOTS])
 
+
+def traces_from_slots(rec: np.ndarray) -> dict:
+    """:func:`traces_from_record` of rows that hold only the slots ``TRACE_SLOTS`` (n, K)."""
     cols = np.ascontiguousarray(rec.T)  # one transpose: every trace is then a contiguous copy
-
-    def w(base):
-        return np.ascontiguousarray(cols[base : base + 4].T)
-
-    tr = {
-        "t": cols[S.S_T].copy(),
-        "X": cols[S.S_X].copy(),
-        "Y": cols[S.S_Y].copy(),
-        "Z": cols[S.S_Z].copy(),
-        "phi": cols[S.S_PHI].copy(),
-        "theta": cols[S.S_THETA].copy(),
-        "psi": cols[S.S_PSI].copy(),
-        "U": cols[S.S_U].copy(),
-        "V": cols[S.S_V].copy(),
-        "W": cols[S.S_W].copy(),
-        "p": cols[S.S_P].copy(),
-        "q": cols[S.S_Q].copy(),
-        "r": cols[S.S_R].copy(),
-        "speed": np.hypot(cols[S.S_U], cols[S.S_V]),
-        "ax": cols[S.O_AX].copy(),
-        "ay": cols[S.O_AY].copy(),
-        "distance": cols[S.S_DIST].copy(),
-        "p_master": cols[S.O_PM].copy(),
-        "hand_wheel": cols[S.O_HW].copy(),
-        "delta_FL": cols[S.O_DELTA].copy(),
-        "delta_FR": cols[S.O_DELTA + 1].copy(),
-        "omega": w(S.S_OMEGA),
-        "uw": w(S.O_UW),
-        "kappa": w(S.O_KAPPA),
-        "alpha": w(S.O_ALPHA),
-        "kappa_t": w(S.O_KAPPA_T),
-        "alpha_t": w(S.O_ALPHA_T),
-        "fx": w(S.O_FX),
-        "fy": w(S.O_FY),
-        "mz": w(S.O_MZ),
-        "fz": w(S.O_FZ),
-        "p_caliper": w(S.O_PCAL),
-        "brake_torque": w(S.O_TB),
-        "r_e": w(S.O_RE),
-        "susp_travel": w(S.O_SUSP),
-        "z_unsprung": w(S.S_ZU),
-        "cmd": w(S.S_CMD),
-        "omega_measured": w(S.S_WSS),
-    }
+    tr = {}
+    for j, name in enumerate(_TRACE_SCALARS):
+        tr[name] = cols[j].copy()
+    tr["speed"] = np.hypot(tr["U"], tr["V"])
+    j = len(_TRACE_SCALARS)
+    for name in _TRACE_WHEELS:
+        tr[name] = np.ascontiguousarray(cols[j : j + 4].T)
+        j += 4
     tr["wheel_speed"] = tr["omega"] * tr["r_e"]
     return tr
 
@@ -434,8 +451,10 @@ class Simulator:
         st, sv = scenario.steer_program()
         pt, pvv = scenario.pressure_program()
         n_steps = int(math.ceil(scenario.t_max / self.dt - 1e-9))
-        rec = np.empty((n_steps // record_every + 2, S.N_STATE))
-        rec[0] = x
+        # the trace slots only, unless the states are kept
+        slots = np.arange(S.N_STATE) if keep_states else TRACE_SLOTS
+        rec = np.empty((n_steps // record_every + 2, slots.shape[0]))
+        rec[0] = x[slots]
         if commands is None:
             cmd = np.ones(4)
         else:
@@ -449,7 +468,7 @@ class Simulator:
         if driver is None:
             k, n_rec, bad = run_one(
                 x, rs, *args, st, sv, pt, pvv, cmd, self.dt, n_steps, record_every, rec[1:],
-                t_stop, scenario.v_stop,
+                slots, t_stop, scenario.v_stop,
             )  # fmt: skip
         else:
             n_chunk = int(round(driver.period / self.dt))
@@ -472,7 +491,7 @@ class Simulator:
                 n = min(n_chunk, n_steps - k)
                 kk, nr, bad = run_one(
                     x, rs, *args, st, sv, pt, pvv, cmd, self.dt, n, record_every,
-                    rec[1 + n_rec :], t_stop, scenario.v_stop,
+                    rec[1 + n_rec :], slots, t_stop, scenario.v_stop,
                 )  # fmt: skip
                 k += kk
                 n_rec += nr
@@ -481,7 +500,7 @@ class Simulator:
         if bad >= 0:
             raise health_error(x, int(bad), f"{scenario.name}, {model.value}, {surface.name}")
         rec = rec[: n_rec + 1]
-        traces = traces_from_record(rec)
+        traces = traces_from_record(rec) if keep_states else traces_from_slots(rec)
         if isinstance(surface, FrictionMap) or road_arr[RD.R_PROF_N] > 0:
             add_road_traces(traces, self.vehicle, surface, road_arr)
         metrics = compute_metrics(traces, scenario.t_brake, scenario.v_stop)
