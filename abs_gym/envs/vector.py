@@ -106,18 +106,30 @@ class AbsBrakingVectorEnv(VectorEnv):
         return self.core.OBS.copy(), self._choice_info(np.ones(self.num_envs, dtype=bool))
 
     def _choice_info(self, mask: np.ndarray) -> dict[str, Any]:
+        """The episode choices of every row (per-row arrays) for ``info``. The arrays are kept
+        and a row is refreshed only when its choice object changed (a reset): the per-row
+        Python loop over the choices cost ~1 us per row and step (issue 14)."""
         core = self.core
         n = self.num_envs
-        info: dict[str, Any] = {}
-        tm = np.empty(n, dtype=object)
-        sf = np.empty(n, dtype=object)
-        mn = np.empty(n, dtype=object)
-        mu = np.zeros(n)
-        cell = np.empty(n, dtype=object)
-        sensor = np.empty(n, dtype=object)
-        faults = np.empty(n, dtype=object)
+        cache = getattr(self, "_ci_cache", None)
+        if cache is None:
+            cache = self._ci_cache = (
+                [None] * n,
+                np.empty(n, dtype=object),
+                np.empty(n, dtype=object),
+                np.empty(n, dtype=object),
+                np.zeros(n),
+                np.empty(n, dtype=object),
+                np.empty(n, dtype=object),
+                np.empty(n, dtype=object),
+            )
+        src, tm, sf, mn, mu, cell, sensor, faults = cache
+        choices = core.choices
         for i in range(n):
-            ch = core.choices[i]
+            ch = choices[i]
+            if ch is src[i]:
+                continue
+            src[i] = ch
             tm[i] = ch.tyre_model.value
             sf[i] = ch.surface.name
             mn[i] = ch.manoeuvre
@@ -125,8 +137,9 @@ class AbsBrakingVectorEnv(VectorEnv):
             cell[i] = ch.cell
             sensor[i] = core.batch.row_sensor(i).kind
             faults[i] = [f.describe() for f in ch.faults]
+        info: dict[str, Any] = {}
         for k, v in zip(CHOICE_KEYS, (tm, sf, mn, mu, cell, sensor, faults), strict=True):
-            info[k] = v
+            info[k] = v.copy()
             info["_" + k] = mask.copy()
         return info
 
