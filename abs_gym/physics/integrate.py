@@ -75,8 +75,12 @@ from abs_gym.physics.brakes import (
     modulator_init,
     modulator_step_faulty,
 )
-from abs_gym.physics.fastmath import atan_f
-from abs_gym.physics.magic_formula import mf_effective_radius, mf_unloaded_radius
+from abs_gym.physics.fastmath import atan_f, sincos_f
+from abs_gym.physics.magic_formula import (
+    mf_effective_radius,
+    mf_unloaded_radius,
+    mf_vertical_stiffness,
+)
 from abs_gym.physics.road import MU_STRIDE, R_KIND, R_MU, R_PROF_N, road_height, road_region
 from abs_gym.physics.sensors import (
     KIND_TONE_RING,
@@ -167,6 +171,7 @@ from abs_gym.physics.tyre_lanes import (
     tyre_step4,
     work_array,
 )
+from abs_gym.physics.tyre_layout import I_BREFF, I_DREFF, I_FNOMIN, I_FREFF, I_UNLOADED_RADIUS
 
 if ABS_N_STATE > ABS_SLOTS:  # pragma: no cover - layout guard
     raise ImportError(
@@ -197,6 +202,19 @@ MAX_Z = 2.0  # |Z| [m]
 MAX_ZU = 1.0  # |z_unsprung| [m]
 MAX_OMEGA = 2000.0  # |Omega| [rad/s]
 LOW_SPEED_SLIP = 1.0e-3  # [m/s] below this |U_w| the kinematic slips in the outputs are 0
+
+
+@njit(cache=True)
+def _effective_radius(p, fz):
+    """``mf_effective_radius(p, fz)`` for fz > 0 with the polynomial atan of fastmath (the
+    same formula; the step calls it four times per step)."""
+    fz0 = p[I_FNOMIN]
+    cz = mf_vertical_stiffness(p)
+    cz = cz if abs(cz) >= 1.0e-12 else (1.0e-12 if cz >= 0.0 else -1.0e-12)
+    rho = fz / fz0
+    return p[I_UNLOADED_RADIUS] - (fz0 / cz) * (
+        p[I_DREFF] * atan_f(p[I_BREFF] * rho) + p[I_FREFF] * rho
+    )
 
 
 @njit(cache=True)
@@ -380,10 +398,9 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
     qr = x[S_Q]
     rr = x[S_R]
     Z = x[S_Z]
-    sph = math.sin(phi)
-    cph = math.cos(phi)
-    sth = math.sin(theta)
-    cth = math.cos(theta)
+    # the trigonometry of the step by the polynomial sincos of fastmath (~3e-16, no libm call)
+    sph, cph = sincos_f(phi)
+    sth, cth = sincos_f(theta)
     g = pv[PV_G]
     mT = pv[PV_MT]
     iw = pv[PV_IW]
@@ -391,10 +408,8 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
     drag = pv[PV_DRAG]
     d_fl, d_fr = road_wheel_angles(pv, hand_wheel)
     # the trigonometry of the step, once: steer angles (front), roll and pitch
-    c_fl = math.cos(d_fl)
-    s_fl = math.sin(d_fl)
-    c_fr = math.cos(d_fr)
-    s_fr = math.sin(d_fr)
+    s_fl, c_fl = sincos_f(d_fl)
+    s_fr, c_fr = sincos_f(d_fr)
 
     # ---- valve commands in force ----
     mode = int(rs[RS_CMD_MODE])
@@ -496,7 +511,7 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
             cd, sd_ = 1.0, 0.0  # cos 0, sin 0
         uw, vw = sae_to_iso_velocity_cs(vx, vy, cd, sd_)
         if fz > 0.0:
-            re = mf_effective_radius(p, fz)
+            re = _effective_radius(p, fz)
         else:
             re = mf_unloaded_radius(p)
         om = x[S_OMEGA + i]
@@ -656,7 +671,7 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
     x[S_P] = pr
     x[S_Q] = qr
     x[S_R] = rr
-    dphi, dtheta, dpsi = euler_rates_sc(sph, cph, cth, math.tan(theta), pr, qr, rr)
+    dphi, dtheta, dpsi = euler_rates_sc(sph, cph, cth, sth / cth, pr, qr, rr)
     psi = x[S_PSI]
     dX, dY, dZ = global_velocity_sc(sph, cph, sth, cth, psi, U, V, W)
     x[S_PHI] = phi + dt * dphi
