@@ -35,7 +35,11 @@ import numpy as np
 from numba import njit
 
 from abs_gym.params.enums import TyreModel
-from abs_gym.params.sensors import SensorParams
+
+try:  # trees before the wheel-speed sensors (ac49223): no qs argument
+    from abs_gym.params.sensors import SensorParams
+except ImportError:  # pragma: no cover - baseline trees
+    SensorParams = None
 from abs_gym.physics import state as S
 from abs_gym.physics.abs_bosch import ABS_N_STATE, QA_ECU_PERIOD, bosch_step
 from abs_gym.physics.body import (
@@ -68,13 +72,25 @@ except ImportError:  # pragma: no cover - baseline trees: step_one, scalar tyre_
     def work_array(p):
         return np.empty(1)
 
-    @njit(cache=False)
-    def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record, ws):
-        return step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record)
+    if SensorParams is None:  # step_one without road and qs (ac49223)
+
+        @njit(cache=False)
+        def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record, ws):
+            return step_one(x, rs, pv, p, q, qb, qa, cmd, pm, hw, dt, record)
+
+    else:
+
+        @njit(cache=False)
+        def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record, ws):
+            return step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record)
 
 
 from abs_gym.physics.magic_formula import mf_effective_radius, mf_forces_at, mf_load_terms
-from abs_gym.physics.road import R_HEADER
+
+try:
+    from abs_gym.physics.road import R_HEADER
+except ImportError:  # pragma: no cover - baseline trees without roads
+    R_HEADER = 1
 from abs_gym.physics.suspension import suspension_force, tyre_vertical_force
 from abs_gym.physics.transient import N_TYRE_STATE, tyre_step
 from abs_gym.sim.simulator import Simulator, resolve_controller
@@ -376,10 +392,9 @@ def profile(repeats: int = 5, reps: int = 20) -> dict:
         st = np.array([0.0, 1.0, 2.0, 20.0])
         sv = np.array([0.0, 0.0, 0.1, 0.1])
         period = float(qa[QA_ECU_PERIOD])
+        qs = SensorParams().pack() if SensorParams is not None else np.zeros(1)
         r = {}
-        r["whole step"] = _best(
-            _t_step, (X, rs, pv, p, q, qb, qa, SensorParams().pack(), sim.dt, reps), n, repeats
-        )
+        r["whole step"] = _best(_t_step, (X, rs, pv, p, q, qb, qa, qs, sim.dt, reps), n, repeats)
         r["whole step"] -= _best(_t_copy, (X, reps), n, repeats)
         t_tyre = _t_tyre_lanes if HAS_LANES else _t_tyre
         r["tyre_step x4"] = _best(t_tyre, (X, rs, p, q, code, sim.dt, reps), n, repeats)
