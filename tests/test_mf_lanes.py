@@ -15,9 +15,9 @@ from abs_gym.physics import magic_formula as mf
 from abs_gym.physics.mf_lanes import lanes_supported, mf_forces_lanes, packed_tuple
 from tests.test_magic_formula import _mf61_file
 
-# The lane kernels are an experiment the simulator does not use yet (docs/performance.md,
-# "Tried: vectorising the Magic Formula across tyres"); compiling them costs ~2 CPU-minutes on a
-# cold cache, so the whole module is in the slow suite (`python -m pytest -m slow`).
+# The lane Magic Formula serves the vehicle step's tyre lanes (tests/test_tyre_lanes.py); this
+# module tests the spike's kernels on separate arrays, in the slow suite (`python -m pytest -m
+# slow`).
 pytestmark = pytest.mark.slow
 
 

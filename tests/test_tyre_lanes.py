@@ -91,3 +91,30 @@ def test_cover(sample):
 
     p2[L.I_SURF_KEXP] = 0.5
     assert not tl.lanes_cover(0, p2, q)
+
+
+@pytest.mark.parametrize("name", ["ss_step4", "ms_step4", "cm_step4"])
+def test_the_lane_loop_is_vectorised(sample, name):
+    """Each model's lane kernel compiles to packed (ymm/zmm) double-precision arithmetic (a fresh
+    compile: the numba cache keeps no assembly). Guards the layout choices that made the loop
+    vectorise (the tyre as a tuple, no array arguments in the loop; docs/performance.md)."""
+    import re
+
+    from numba import njit
+
+    from abs_gym.physics.mf_lanes import FASTMATH
+
+    k = njit(fastmath=FASTMATH, error_model="numpy", boundscheck=False)(getattr(tl, name).py_func)
+    ws = tl.work_array(sample.pack())
+    ws[0:4] = 20.0
+    ws[12:16] = 3000.0
+    ws[16:24] = 1.0
+    extra = {
+        "ss_step4": (),
+        "ms_step4": (0.05,),
+        "cm_step4": (1.0, 1e5, 1e5, 200.0, 200.0, -1.0, 0.67, 0.76, False, False),
+    }[name]
+    k(ws, 1e-3, *extra)
+    asm = "\n".join(k.inspect_asm().values())
+    packed = re.findall(r"\bv(?:fmadd|fmsub|fnmadd|mul|add|sub|div)\w*pd\s[^\n]*%[yz]mm", asm)
+    assert len(packed) > 200, len(packed)

@@ -38,7 +38,8 @@ is symmetric even with the file's ply-steer/conicity shifts.
 
 Numerical health: every step checks the integrated part of the state for NaN/inf and runaway
 bounds and returns the index of the offending slot (-1 if healthy); the Python callers raise
-``SimulationError`` naming the state and the time. The step never allocates.
+``SimulationError`` naming the state and the time. ``step_ws`` never allocates (``step_one``
+allocates its work array).
 """
 
 from __future__ import annotations

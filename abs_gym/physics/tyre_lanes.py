@@ -1,13 +1,19 @@
-"""The stretched-string tyre step (``tyre_step`` with ``MODEL_STRETCHED_STRING``) for n tyres
-at once, branch-free so that LLVM vectorises it (issue 14 spike; not used by the vehicle yet).
+"""The transient tyre steps for several tyres at once, branch-free so that LLVM vectorises
+them across the tyres (issue 14; docs/performance.md).
 
-Covers the rolling tyre: fz > 0 and |U| >= v_low (no low-speed damper or offset fade, w = 0),
-camber 0, friction scaling "peak" or "curve" (:func:`abs_gym.physics.mf_lanes.lanes_supported`).
-The caller checks :func:`lanes_apply` and otherwise uses the scalar ``tyre_step``. Same
-equations as :func:`abs_gym.physics.transient._step_strings` (eqs (7)-(12), exact exponential
-integration) and the relaxation lengths of :func:`~abs_gym.physics.magic_formula.
-mf_relaxation_lengths` (eqs 9-10; MF 6.1: 15, 18), with the polynomial transcendentals of
-:mod:`abs_gym.physics.fastmath`.
+* :func:`tyre_step4` (the vehicle step's, ``integrate.step_ws``): the four wheels of a vehicle
+  as lanes of one work array (:func:`work_array`, blocks ``W_*``), for the three models:
+  stretched string (eqs (7)-(12), exact exponential step), modified string with sigma* at the
+  kinematic slip (eqs (13)-(20), ``sigma_star="kinematic"``), contact mass (eqs (24)-(35), ROS2
+  with the exact Jacobian from the lane Magic Formula partials, block elimination to 2 x 2) --
+  the equations and order of :mod:`abs_gym.physics.transient`, with the load-dependent Magic
+  Formula terms once per tyre and step (:func:`abs_gym.physics.mf_lanes.load_lane`) and the
+  polynomial transcendentals of :mod:`abs_gym.physics.fastmath`. Rolling, loaded wheels only
+  (fz > 0, |U_w| >= v_low: no low-speed damper or offset fade), camber 0, friction scaling
+  "peak" / "curve" / "curve_file_sigma" (:func:`lanes_cover`); the caller runs the scalar
+  ``tyre_step_slips`` otherwise.
+* :func:`string_step_lanes` (the session-2 spike, for the benchmark ``python -m abs_gym.bench
+  lanes``): the stretched string on separate arrays of any length.
 """
 
 from __future__ import annotations
