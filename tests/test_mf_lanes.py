@@ -111,39 +111,3 @@ def test_the_loop_is_vectorised(sample):
     asm = "\n".join(k.inspect_asm().values())
     packed = re.findall(r"\bv(?:fmadd|fmsub|fnmadd|mul|add|sub|div)\w*pd\s[^\n]*%[yz]mm", asm)
     assert len(packed) > 200, len(packed)
-
-
-@pytest.mark.parametrize("which", ["sample", "mf61"])
-@pytest.mark.parametrize("scaling", ["peak", "curve"])
-def test_string_step_lanes_equal_tyre_step(request, which, scaling):
-    """The stretched-string lane step: new deflections and rim forces as tyre_step's."""
-    from abs_gym.params.transient import default_transient
-    from abs_gym.physics.transient import MODEL_STRETCHED_STRING, N_TYRE_STATE, tyre_step
-    from abs_gym.physics.tyre_lanes import lanes_apply, string_step_lanes
-
-    tp = request.getfixturevalue(which)
-    p = packed_for_scaling(tp.pack(), scaling)
-    q = default_transient().pack(tp)
-    n, dt = 37, 1e-3
-    rng = np.random.default_rng(7)
-    u1 = rng.uniform(-0.05, 0.05, n)
-    v1 = rng.uniform(-0.02, 0.02, n)
-    uw = rng.uniform(2.0, 40.0, n) * rng.choice([-1.0, 1.0], n)
-    vw = rng.uniform(-2.0, 2.0, n)
-    vsx = rng.uniform(-20.0, 20.0, n)
-    fz = rng.uniform(10.0, 12000.0, n)
-    mux = rng.uniform(0.1, 1.2, n)
-    muy = rng.uniform(0.1, 1.2, n)
-    assert lanes_apply(q, uw, fz)
-    assert not lanes_apply(q, np.array([0.1, 20.0]), np.array([3000.0, 3000.0]))  # < v_low
-    assert not lanes_apply(q, np.array([20.0, 20.0]), np.array([3000.0, 0.0]))  # lifted
-    out = [np.empty(n) for _ in range(5)]
-    string_step_lanes(packed_tuple(p), dt, u1, v1, uw, vw, vsx, fz, mux, muy, *out)
-    for i in range(n):
-        s = np.zeros(N_TYRE_STATE)
-        s[0], s[1] = u1[i], v1[i]
-        f = tyre_step(
-            MODEL_STRETCHED_STRING, s, uw[i], vw[i], vsx[i], fz[i], 0.0, mux[i], muy[i], p, q, dt
-        )
-        np.testing.assert_allclose([out[3][i], out[4][i]], s[:2], rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose([o[i] for o in out[:3]], f, rtol=1e-9, atol=1e-6)

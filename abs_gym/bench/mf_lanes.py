@@ -23,10 +23,10 @@ from abs_gym.params.surface import packed_for_scaling
 from abs_gym.params.tir import default_tyre
 from abs_gym.params.transient import default_transient
 from abs_gym.physics import fastmath as fm
+from abs_gym.physics import tyre_lanes as TL
 from abs_gym.physics.magic_formula import mf_forces
 from abs_gym.physics.mf_lanes import FASTMATH, mf_forces_lanes, packed_tuple
 from abs_gym.physics.transient import N_TYRE_STATE, tyre_step
-from abs_gym.physics.tyre_lanes import lanes_apply, string_step_lanes
 
 CHUNKS = (4, 16, 64, 4096)
 
@@ -76,35 +76,27 @@ def _step_scalar(n, p, q, dt, out):
 
 @njit(cache=True)
 def _step_lanes(n, p, q, dt, out):
-    pt = packed_tuple(p)
-    u1 = np.zeros(4)
-    v1 = np.zeros(4)
-    u1n = np.zeros(4)
-    v1n = np.zeros(4)
-    uw = np.empty(4)
-    vw = np.empty(4)
-    vsx = np.empty(4)
-    fz = np.empty(4)
-    mu = np.empty(4)
-    fx = np.empty(4)
-    fy = np.empty(4)
-    mz = np.empty(4)
+    """The vehicle step's lane kernel: ``tyre_lanes.tyre_step4`` for the stretched string."""
+    ws = TL.work_array(p)
     for k in range(n):
         for i in range(4):
-            uw[i], vw[i], vsx[i], fz[i], mu[i] = _inputs_at(k, i)
-        if lanes_apply(q, uw, fz):
-            string_step_lanes(pt, dt, u1, v1, uw, vw, vsx, fz, mu, mu, fx, fy, mz, u1n, v1n)
-        u1[:] = u1n
-        v1[:] = v1n
+            uw, vw, vsx, fz, mu = _inputs_at(k, i)
+            ws[TL.W_UW + i] = uw
+            ws[TL.W_VW + i] = vw
+            ws[TL.W_VSX + i] = vsx
+            ws[TL.W_FZ + i] = fz
+            ws[TL.W_MUX + i] = mu
+            ws[TL.W_MUY + i] = mu
+        TL.tyre_step4(0, ws, q, dt)
         for i in range(4):
-            out[k, i, 0] = fx[i]
-            out[k, i, 1] = fy[i]
-            out[k, i, 2] = mz[i]
+            out[k, i, 0] = ws[TL.W_FX + i]
+            out[k, i, 1] = ws[TL.W_FY + i]
+            out[k, i, 2] = ws[TL.W_MZ + i]
 
 
 def string_step_benchmark(rounds: int = 7, steps: int = 20000) -> dict:
-    """Stretched-string ``tyre_step`` x 4 (one vehicle step) against ``string_step_lanes`` on
-    the four wheels (the inputs of ``python -m abs_gym.bench tyre`` above v_low), us per vehicle
+    """Stretched-string ``tyre_step`` x 4 (one vehicle step) against the vehicle step's lane
+    kernel ``tyre_lanes.tyre_step4`` on the four wheels (the inputs of ``python -m abs_gym.bench tyre`` above v_low), us per vehicle
     step, interleaved, best of ``rounds``; ``max_rel``: largest relative force difference."""
     tyre = default_tyre()
     p = packed_for_scaling(tyre.pack(), "curve")
@@ -122,7 +114,7 @@ def string_step_benchmark(rounds: int = 7, steps: int = 20000) -> dict:
     rel = np.abs(o[1] - o[0]) / np.maximum(np.abs(o[0]), 1.0)
     return {
         "tyre_step x 4": best[0] / steps * 1e6,
-        "string_step_lanes": best[1] / steps * 1e6,
+        "tyre_step4": best[1] / steps * 1e6,
         "max_rel": float(rel.max()),
     }
 
@@ -219,8 +211,8 @@ def lanes_table(res: dict, fres: dict, sres: dict | None = None) -> str:
     for name, (a, b) in fres.items():
         lines.append(f"  {name:5s} {a:6.2f} / {b:6.2f}   {a / b:5.2f}")
     if sres is not None:
-        a, b = sres["tyre_step x 4"], sres["string_step_lanes"]
+        a, b = sres["tyre_step x 4"], sres["tyre_step4"]
         lines.append("stretched-string tyre step, four wheels, us per vehicle step:")
-        lines.append(f"  tyre_step x 4 {a:6.3f}   string_step_lanes {b:6.3f}   ratio {a / b:5.2f}")
+        lines.append(f"  tyre_step x 4 {a:6.3f}   tyre_step4 {b:6.3f}   ratio {a / b:5.2f}")
         lines.append(f"  largest relative force difference: {sres['max_rel']:.1e}")
     return "\n".join(lines)
