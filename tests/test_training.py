@@ -395,7 +395,9 @@ def test_ctrl_c_saves_a_checkpoint(tmp_path):
             assert time.time() - t0 < 300
             time.sleep(0.5)
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=120)
+        # generous: a signal is handled when the interpreter regains control, and on a cold numba
+        # cache the kernels compiling at that moment (~1 min idle, several under load) come first
+        out, _ = proc.communicate(timeout=600)
     finally:
         if proc.poll() is None:
             proc.kill()
