@@ -62,7 +62,22 @@ from abs_gym.physics.integrate import health_check, interp_program, step_one, wh
 try:  # the step with a caller's work array and the four-tyre lanes (issue 14)
     from abs_gym.physics.integrate import step_ws
     from abs_gym.physics.transient import Q_V_LOW
-    from abs_gym.physics.tyre_lanes import lanes_cover, tyre_step4, work_array
+    from abs_gym.physics.tyre_lanes import (
+        W_FX,
+        W_FY,
+        W_FZ,
+        W_MUX,
+        W_MUY,
+        W_MZ,
+        W_S,
+        W_UW,
+        W_VSX,
+        W_VW,
+        lane_wheel,
+        lanes_cover,
+        tyre_step4,
+        work_array,
+    )
 
     HAS_LANES = True
 except ImportError:  # pragma: no cover - baseline trees: step_one, scalar tyre_step
@@ -185,29 +200,29 @@ if HAS_LANES:
                 lanes = cover
                 for i in range(4):
                     uw, vw, vsx, fz = _tyre_inputs(x, i, rs[S.RS_TYRE_SIDE + i])
-                    ws[i] = uw
-                    ws[4 + i] = vw
-                    ws[8 + i] = vsx
-                    ws[12 + i] = fz
-                    ws[16 + i] = rs[S.RS_MUX + i]
-                    ws[20 + i] = rs[S.RS_MUY + i]
-                    if not (fz > 0.0 and abs(uw) >= q[Q_V_LOW] and abs(uw) > 0.0):
+                    ws[W_UW + i] = uw
+                    ws[W_VW + i] = vw
+                    ws[W_VSX + i] = vsx
+                    ws[W_FZ + i] = fz
+                    ws[W_MUX + i] = rs[S.RS_MUX + i]
+                    ws[W_MUY + i] = rs[S.RS_MUY + i]
+                    if not lane_wheel(fz, uw, q[Q_V_LOW]):
                         lanes = False
                 if lanes:
                     for i in range(4):
                         for m in range(N_TYRE_STATE):
-                            ws[24 + 4 * m + i] = x[S.S_TYRE + i * N_TYRE_STATE + m]
+                            ws[W_S + 4 * m + i] = x[S.S_TYRE + i * N_TYRE_STATE + m]
                     tyre_step4(model, ws, q, dt)
                     for i in range(4):
-                        acc += ws[48 + i] + ws[52 + i] + ws[56 + i]
+                        acc += ws[W_FX + i] + ws[W_FY + i] + ws[W_MZ + i]
                     continue
                 for i in range(4):
                     base = S.S_TYRE + i * N_TYRE_STATE
                     for m in range(N_TYRE_STATE):
                         s[m] = x[base + m]
                     fx, fy, mz = tyre_step(
-                        model, s, ws[i], ws[4 + i], ws[8 + i], ws[12 + i], 0.0, ws[16 + i],
-                        ws[20 + i], p, q, dt,
+                        model, s, ws[W_UW + i], ws[W_VW + i], ws[W_VSX + i], ws[W_FZ + i], 0.0,
+                        ws[W_MUX + i], ws[W_MUY + i], p, q, dt,
                     )  # fmt: skip
                     acc += fx + fy + mz
         return acc

@@ -168,6 +168,7 @@ from abs_gym.physics.tyre_lanes import (
     W_UW,
     W_VSX,
     W_VW,
+    lane_wheel,
     lanes_cover,
     tyre_step4,
     work_array,
@@ -536,8 +537,7 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
         else:
             mux = rs[RS_MUX + i]
             muy = rs[RS_MUY + i]
-        auw = abs(uw)
-        if not (fz > 0.0 and auw >= v_low and auw > 0.0):
+        if not lane_wheel(fz, uw, v_low):
             lanes = False  # lifted or slow wheel: the scalar step (low-speed damper, fade)
         ws[W_UW + i] = uw
         ws[W_VW + i] = side * vw

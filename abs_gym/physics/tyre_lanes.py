@@ -326,6 +326,14 @@ def _contact_mass4(ws, p, dt, m, kx0, ky0, cx0, cy0, sc0, qra1, qra2, k_load, c_
 
 
 @njit(cache=True)
+def lane_wheel(fz, uw, v_low):
+    """Whether a wheel can be one of ``tyre_step4``'s lanes: loaded and rolling at or above
+    ``v_low`` (no low-speed damper or offset fade in the lanes)."""
+    auw = abs(uw)
+    return fz > 0.0 and auw >= v_low and auw > 0.0
+
+
+@njit(cache=True)
 def lanes_cover(model, p, q):
     """Whether the lane step covers this tyre and model for rolling, loaded wheels: friction
     scaling "peak" or "curve" (``lanes_supported``), and for the modified string sigma* at the
