@@ -72,6 +72,12 @@ class AbsBrakingVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._options = self.core.options
         self.render_mode = None
+        # _choice_info's per-row arrays and the choice each row was last filled from
+        self._ci_cols = {
+            k: np.zeros(self.num_envs) if k == "mu" else np.empty(self.num_envs, dtype=object)
+            for k in CHOICE_KEYS
+        }
+        self._ci_src: list = [None] * self.num_envs
 
     @property
     def control_period(self) -> float:
@@ -106,40 +112,25 @@ class AbsBrakingVectorEnv(VectorEnv):
         return self.core.OBS.copy(), self._choice_info(np.ones(self.num_envs, dtype=bool))
 
     def _choice_info(self, mask: np.ndarray) -> dict[str, Any]:
-        """The episode choices of every row (per-row arrays) for ``info``. The arrays are kept
-        and a row is refreshed only when its choice object changed (a reset): the per-row
-        Python loop over the choices cost ~1 us per row and step (issue 14)."""
+        """The episode choices of every row (per-row arrays) for ``info``, from
+        ``BrakingCore.choice_info``. The arrays are kept and a row is refreshed only when its
+        choice object changed (a reset): the per-row Python loop over the choices cost ~1 us per
+        row and step (issue 14)."""
         core = self.core
-        n = self.num_envs
-        cache = getattr(self, "_ci_cache", None)
-        if cache is None:
-            cache = self._ci_cache = (
-                [None] * n,
-                np.empty(n, dtype=object),
-                np.empty(n, dtype=object),
-                np.empty(n, dtype=object),
-                np.zeros(n),
-                np.empty(n, dtype=object),
-                np.empty(n, dtype=object),
-                np.empty(n, dtype=object),
-            )
-        src, tm, sf, mn, mu, cell, sensor, faults = cache
+        cols = self._ci_cols
+        src = self._ci_src
         choices = core.choices
-        for i in range(n):
+        for i in range(self.num_envs):
             ch = choices[i]
             if ch is src[i]:
                 continue
             src[i] = ch
-            tm[i] = ch.tyre_model.value
-            sf[i] = ch.surface.name
-            mn[i] = ch.manoeuvre
-            mu[i] = ch.surface.mu
-            cell[i] = ch.cell
-            sensor[i] = core.batch.row_sensor(i).kind
-            faults[i] = [f.describe() for f in ch.faults]
+            c = core.choice_info(i)
+            for k in CHOICE_KEYS:
+                cols[k][i] = c[k]
         info: dict[str, Any] = {}
-        for k, v in zip(CHOICE_KEYS, (tm, sf, mn, mu, cell, sensor, faults), strict=True):
-            info[k] = v.copy()
+        for k in CHOICE_KEYS:
+            info[k] = cols[k].copy()
             info["_" + k] = mask.copy()
         return info
 
