@@ -269,20 +269,19 @@ def study_simulators(
     damping of the contact mass ``cm_damping`` (``TransientParams.damp_residual`` [s], c = value x
     carcass stiffness; only the contact mass has a carcass damper); settings equal to the
     defaults share one Simulator."""
-    from abs_gym.params.transient import SIGMA_STAR_MODES
+    from abs_gym.params.transient import SIGMA_STAR_MODES, default_transient
 
     check_friction_scaling(friction_scaling)
     if ms_sigma_star not in SIGMA_STAR_MODES:
         raise ConfigError(
             f"ms_sigma_star must be one of {', '.join(SIGMA_STAR_MODES)}, got {ms_sigma_star!r}"
         )
-    sim = Simulator(dt=dt, friction_scaling=friction_scaling)
+    tr = None  # the default transient parameters
     if cm_damping is not None:
         if not (math.isfinite(cm_damping) and cm_damping >= 0.0):
             raise ConfigError(f"cm_damping must be a finite number >= 0 [s], got {cm_damping!r}")
-        tr = dataclasses.replace(sim.transient, damp_residual=float(cm_damping))
-        sim = Simulator(vehicle=sim.vehicle, tyre=sim.tyre, transient=tr, brakes=sim.brakes,
-                        dt=dt, friction_scaling=friction_scaling)  # fmt: skip
+        tr = dataclasses.replace(default_transient(), damp_residual=float(cm_damping))
+    sim = Simulator(transient=tr, dt=dt, friction_scaling=friction_scaling)
     ms_tr = dataclasses.replace(sim.transient, sigma_star=ms_sigma_star)
     ms_sim = sim
     if ms_tr != sim.transient:
