@@ -78,6 +78,7 @@ from abs_gym.physics.brakes import (
 )
 from abs_gym.physics.fastmath import atan_f, sincos_f
 from abs_gym.physics.magic_formula import (
+    _safe,
     mf_effective_radius,
     mf_unloaded_radius,
     mf_vertical_stiffness,
@@ -211,8 +212,7 @@ def _effective_radius(p, fz):
     """``mf_effective_radius(p, fz)`` for fz > 0 with the polynomial atan of fastmath (the
     same formula; the step calls it four times per step)."""
     fz0 = p[I_FNOMIN]
-    cz = mf_vertical_stiffness(p)
-    cz = cz if abs(cz) >= 1.0e-12 else (1.0e-12 if cz >= 0.0 else -1.0e-12)
+    cz = _safe(mf_vertical_stiffness(p))
     rho = fz / fz0
     return p[I_UNLOADED_RADIUS] - (fz0 / cz) * (
         p[I_DREFF] * atan_f(p[I_BREFF] * rho) + p[I_FREFF] * rho
