@@ -2,7 +2,7 @@
 
 Command line::
 
-    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|v0]
+    python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|v1|v0]
                             [--friction-scaling peak|curve|curve_file_sigma] [--turn-hand-wheel DEG]
                             [--ms-sigma-star explicit|implicit|kinematic] [--abs-config YAML]
                             [--dt SECONDS]
@@ -211,6 +211,12 @@ def _default_cm_damping() -> float:
     return float(default_transient().damp_residual)
 
 
+def _v1_cm_damping() -> float:
+    from abs_gym.params.transient import DAMP_RESIDUAL_V1
+
+    return DAMP_RESIDUAL_V1
+
+
 PROFILES = {
     "default": {
         "friction_scaling": DEFAULT_FRICTION_SCALING,
@@ -221,6 +227,15 @@ PROFILES = {
         "dt": DEFAULT_DT,
         "cm_damping": _default_cm_damping(),
     },
+    "v1": {
+        "friction_scaling": DEFAULT_FRICTION_SCALING,
+        "turn_hand_wheel_deg": TURN_HAND_WHEEL_DEG,
+        "pedal_apply_time_s": PEDAL_APPLY_TIME,
+        "ms_sigma_star": _default_sigma_star(),
+        "abs_config": "bosch.yaml",
+        "dt": DEFAULT_DT,
+        "cm_damping": _v1_cm_damping(),
+    },
     "v0": {
         "friction_scaling": "peak",
         "turn_hand_wheel_deg": 90.0,
@@ -228,13 +243,15 @@ PROFILES = {
         "ms_sigma_star": "explicit",
         "abs_config": "bosch_v0.yaml",
         "dt": DEFAULT_DT,
-        "cm_damping": _default_cm_damping(),
+        "cm_damping": _v1_cm_damping(),
     },
 }
 """Settings of the reproduction. ``default``: the package defaults, the paper's system as best
-read (docs/paper.md, "The plant"). ``v0``: the first release's defaults (the literal readings:
-"peak" friction scaling, the paper's 90 deg hand-wheel, sigma* at the linear string's slip,
-configs/abs/bosch_v0.yaml with the fastest-wheel speed estimate), kept reproducible."""
+read (docs/paper.md, "The plant"; env ``-v2``). ``v1``: the defaults of 2026-12-16 (env ``-v1``:
+the contact mass's carcass damping 0.002 s instead of 0.0045 s). ``v0``: the first release's
+defaults (the literal readings: "peak" friction scaling, the paper's 90 deg hand-wheel, sigma* at
+the linear string's slip, configs/abs/bosch_v0.yaml with the fastest-wheel speed estimate), kept
+reproducible."""
 
 
 def study_scenarios(turn_hand_wheel_deg: float, pedal_apply_time_s: float) -> dict:
@@ -851,7 +868,8 @@ def main(argv=None) -> int:
         "--profile",
         choices=tuple(PROFILES),
         default="default",
-        help="'default' (the package defaults, docs/paper.md 'The plant') or 'v0' (the first "
+        help="'default' (the package defaults, docs/paper.md 'The plant'; env -v2), 'v1' (the "
+        "defaults of env -v1: contact-mass carcass damping 0.002 s) or 'v0' (the first "
         "release's: peak friction scaling, 90 deg turn, explicit sigma*, configs/abs/"
         "bosch_v0.yaml); the options below override single settings of the profile",
     )
@@ -904,8 +922,8 @@ def main(argv=None) -> int:
         default=None,
         metavar="SECONDS",
         help=f"carcass damping of the contact mass, c = SECONDS x carcass stiffness (default "
-        f"{_default_cm_damping():g}, MF-Swift's DAMP_RESIDUAL; 0.0045 = TMeasy's xi = 0.5 rule, "
-        "docs/paper.md)",
+        f"{_default_cm_damping():g}, TMeasy's xi = 0.5 rule; 0.002 = MF-Swift's DAMP_RESIDUAL, "
+        "env -v1; docs/paper.md)",
     )
     args = ap.parse_args(argv)
     out = Path(args.out)

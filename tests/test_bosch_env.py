@@ -100,3 +100,33 @@ def test_env_takes_abs_params_as_object_or_yaml_path():
         np.testing.assert_array_equal(env.core.batch.qa, want.pack())
     with pytest.raises(ConfigError, match="abs_params must be a BoschAbsParams or a YAML path"):
         AbsBrakingEnv(abs_params=3.0)
+
+
+@pytest.mark.filterwarnings("ignore:.*is out of date")  # gymnasium on making the older ids
+def test_env_versions_carry_their_plant():
+    """Gymnasium's convention: the dynamics of an id do not change. ``-v2`` (the default,
+    ``ENV_ID``) has the contact mass's carcass damping 0.0045 s, ``-v1`` the 0.002 s of
+    2026-12-16 (``PLANT_V1``) and ``-v0`` the first release's; the Bosch stop through the -v1 env
+    is the simulator's with that plant (bit for bit up to the stop detection), and the two
+    versions differ for the contact mass only."""
+    import gymnasium as gym
+
+    from abs_gym.envs import ENV_ID, PLANT_V1
+
+    assert ENV_ID == "abs_gym/AbsBraking-v2"
+    damp = {
+        v: gym.make(f"abs_gym/AbsBraking-{v}").unwrapped.core.batch.sim.transient.damp_residual
+        for v in ("v2", "v1", "v0")
+    }
+    assert damp == {"v2": 0.0045, "v1": 0.002, "v0": 0.002}
+    dist = {}
+    for v in ("v2", "v1"):
+        for mo in ("contact_mass", "stretched_string"):
+            env = gym.make(f"abs_gym/AbsBrakingStraight-{v}", tyre_model=mo, surface="dry",
+                           action_mode="valve").unwrapped  # fmt: skip
+            *_, info = _run_policy(env, BoschAbsPolicy())
+            dist[v, mo] = info["braking_distance_m"]
+    ref = abs_gym.simulate("straight", "contact_mass", "dry", controller="bosch", **PLANT_V1)
+    assert abs(dist["v1", "contact_mass"] - ref.metrics["braking_distance_m"]) < 1e-3
+    assert dist["v1", "stretched_string"] == dist["v2", "stretched_string"]
+    assert dist["v1", "contact_mass"] != dist["v2", "contact_mass"]

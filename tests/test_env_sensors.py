@@ -19,7 +19,7 @@ from abs_gym.params.abs import default_bosch_abs
 from abs_gym.params.sensors import SensorParams
 from abs_gym.physics import state as S
 
-ENV = "abs_gym/AbsBraking-v1"
+ENV = "abs_gym/AbsBraking-v2"
 
 
 def test_task_params_pack_every_slot_by_name():

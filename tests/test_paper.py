@@ -17,19 +17,23 @@ from abs_gym.physics import abs_bosch as K
 from abs_gym.sim.controllers import BoschAbs
 
 # ---- regression values of the quick-mode tables ------------------------------------------------
-# Produced by `python -m abs_gym.paper --quick` with the package defaults of 2026-12-16 (the "one
-# plant": "curve" friction scaling, configs/abs/bosch.yaml, 20 deg turn, kinematic sigma*; see
-# docs/paper.md). Tolerances: distances 3 % (a changed threshold or timing moves them by more),
+# Produced by `python -m abs_gym.paper --quick` with the package defaults of 2026-12-24 (the "one
+# plant", env -v2: "curve" friction scaling, configs/abs/bosch.yaml, 20 deg turn, kinematic sigma*,
+# contact-mass carcass damping 0.0045 s; see docs/paper.md). QUICK_*_V1: the same with the -v1
+# plant (damping 0.002 s, `--profile v1`). Tolerances: distances 3 % (a changed threshold or timing moves them by more),
 # average forces 8 %, step-test settling times 20 % (they are read off a 10 % band and jump by one
 # oscillation period).
-QUICK_T2_DRY = {"stretched_string": 26.09, "modified_string": 25.63, "contact_mass": 25.74}
-QUICK_T4_DRY = {"stretched_string": 27.91, "modified_string": 26.69, "contact_mass": 26.82}
+QUICK_T2_DRY = {"stretched_string": 26.09, "modified_string": 25.63, "contact_mass": 25.54}
+QUICK_T4_DRY = {"stretched_string": 27.91, "modified_string": 26.69, "contact_mass": 26.69}
 QUICK_T3 = {
     "stretched_string": (2138.5, 2594.6, 946.6, 948.0),
     "modified_string": (2601.3, 2975.9, 972.4, 974.2),
-    "contact_mass": (2534.3, 2929.5, 984.4, 986.8),
+    "contact_mass": (2590.6, 2977.7, 990.2, 993.4),
 }
-QUICK_STEP_SETTLE = {"stretched_string": 0.191, "modified_string": 0.1215, "contact_mass": 0.124}
+QUICK_STEP_SETTLE = {"stretched_string": 0.191, "modified_string": 0.1215, "contact_mass": 0.0977}
+QUICK_T2_DRY_V1 = {"stretched_string": 26.09, "modified_string": 25.63, "contact_mass": 25.74}
+QUICK_T4_DRY_V1 = {"stretched_string": 27.91, "modified_string": 26.69, "contact_mass": 26.82}
+QUICK_STEP_SETTLE_V1 = {"stretched_string": 0.191, "modified_string": 0.1215, "contact_mass": 0.124}
 TOL_D, TOL_F, TOL_STEP = 0.03, 0.08, 0.20
 
 
@@ -194,18 +198,18 @@ def test_finding_table3_outer_front_more_than_inner_and_rears_less(quick):
         assert max(r["RL_N"], r["RR_N"]) < min(r["FL_N"], r["FR_N"]), r
 
 
-def test_finding_step_test_contact_mass_decays_faster_than_the_stretched_string(quick):
-    """The paper's step test: the contact mass damps the force oscillations after each pulse much
-    faster than the stretched string. With the default plant the modified string (sigma* at the
-    kinematic slip) damps about as fast as the contact mass (within 10 %; docs/paper.md, gaps),
-    where the paper finds it slower."""
+def test_finding_step_test_contact_mass_decays_fastest(quick):
+    """The paper's step test (Fig. 18): the contact mass damps the force oscillations after each
+    pulse fastest, then the modified string, then the stretched string (settling time and decay
+    ratio). With the -v1 plant's carcass damping (0.002 s) the contact mass was not faster than
+    the modified string (docs/paper.md, "The step test and the contact mass's carcass damping")."""
     _, t = quick
     st = _by_model(t["step_test"])
     cm, ms, ss = (st[m]["settling_time_s"] for m in ("contact_mass", "modified_string",
                                                        "stretched_string"))  # fmt: skip
-    assert cm < 0.75 * ss and ms < 0.75 * ss
-    assert abs(ms / cm - 1.0) < 0.10
-    assert st["contact_mass"]["decay_ratio"] < 0.8 * st["stretched_string"]["decay_ratio"]
+    assert cm < 0.9 * ms and ms < 0.75 * ss
+    dr = {m: st[m]["decay_ratio"] for m in paper.MODELS}
+    assert dr["contact_mass"] < dr["modified_string"] < 0.8 * dr["stretched_string"]
 
 
 def test_finding_abs_keeps_the_car_steerable_in_the_turn(quick):
@@ -352,6 +356,19 @@ def test_v0_profile_reproduces_the_first_release():
     assert ts == {"stretched_string": 0.2605, "modified_string": 0.237, "contact_mass": 0.1362}
 
 
+def test_v1_profile_reproduces_the_v1_plant():
+    """`--profile v1` (and the env ids *-v1) keep the plant of 2026-12-16: the defaults with the
+    contact mass's carcass damping at 0.002 s; its quick-mode tables are those defaults' values
+    (the string models' are the current defaults' as well: they have no carcass damper)."""
+    study = paper.run_study(quick=True, progress=False, profile="v1")
+    assert study["settings"]["cm_damping"] == 0.002
+    t = paper.tables(study)
+    assert {r["model"]: r["dry_m"] for r in t["table2"]} == QUICK_T2_DRY_V1
+    assert {r["model"]: r["dry_m"] for r in t["table4"]} == QUICK_T4_DRY_V1
+    ts = {r["model"]: r["settling_time_s"] for r in t["step_test"]}
+    assert ts == pytest.approx(QUICK_STEP_SETTLE_V1, rel=TOL_STEP)
+
+
 @pytest.mark.parametrize("dt", [3e-4, -1.0, 0.02, "1ms"])
 def test_study_step_size_is_validated(dt):
     from abs_gym.errors import ConfigError
@@ -361,8 +378,8 @@ def test_study_step_size_is_validated(dt):
 
 
 def test_cli_step_size(tmp_path):
-    """--dt reaches every simulator of the study (dry straight, contact mass: 25.74 m at 1 ms,
-    25.84 m at 0.5 ms, docs/paper.md) and the settings line. The closed loop is not smooth in
+    """--dt reaches every simulator of the study (dry straight, contact mass: 25.54 m at 1 ms,
+    25.56 m at 0.5 ms) and the settings line. The closed loop is not smooth in
     round-off (ABS threshold crossings), so the value is checked to the convergence criterion,
     0.5 %, not to the last digit (issue 14: the analytic contact-mass Jacobian changes round-off)."""
     import csv
@@ -372,13 +389,13 @@ def test_cli_step_size(tmp_path):
     assert "dt 0.5 ms" in (tmp_path / "tables.md").read_text().splitlines()[0]
     with open(tmp_path / "table2.csv") as fh:
         row = next(r for r in csv.DictReader(fh) if r["model"] == "contact_mass")
-    assert float(row["dry_m"]) == pytest.approx(25.84, rel=0.005)
+    assert float(row["dry_m"]) == pytest.approx(25.56, rel=0.005)
 
 
 def test_profile_and_overrides_are_validated():
     from abs_gym.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="profile must be one of default, v0"):
+    with pytest.raises(ConfigError, match="profile must be one of default, v1, v0"):
         paper.run_study(quick=True, progress=False, profile="fast")
     with pytest.raises(ConfigError, match="ms_sigma_star must be one of"):
         paper.run_study(quick=True, progress=False, ms_sigma_star="exact")
@@ -387,8 +404,8 @@ def test_profile_and_overrides_are_validated():
 def test_cli_contact_mass_damping(tmp_path):
     """--cm-damping sets the contact mass's carcass damping (c = value x stiffness) and nothing
     else: the string models' distances and step test are unchanged, the contact mass's settling
-    time falls (0.0045 s: full step test CM 0.099 s < MS 0.109 s, docs/paper.md), and the value
-    is in the settings line."""
+    time rises with the -v1 plant's 0.002 s (full step test CM 0.139 s against 0.099 s with the
+    default 0.0045 s, docs/paper.md), and the value is in the settings line."""
     import csv
 
     def rows(folder):
@@ -400,13 +417,13 @@ def test_cli_contact_mass_damping(tmp_path):
 
     base, damped = tmp_path / "base", tmp_path / "damped"
     assert paper.main(["--quick", "--out", str(base), "--no-progress"]) == 0
-    argv = ["--quick", "--out", str(damped), "--no-progress", "--cm-damping", "0.0045"]
+    argv = ["--quick", "--out", str(damped), "--no-progress", "--cm-damping", "0.002"]
     assert paper.main(argv) == 0
-    assert "contact-mass carcass damping 0.0045 s" in (damped / "tables.md").read_text()
+    assert "contact-mass carcass damping 0.002 s" in (damped / "tables.md").read_text()
     (st0, d0), (st1, d1) = rows(base), rows(damped)
     for mo in ("stretched_string", "modified_string"):
         assert st1[mo] == st0[mo] and d1[mo] == d0[mo]
-    assert st1["contact_mass"] < 0.9 * st0["contact_mass"]
+    assert st1["contact_mass"] > 1.1 * st0["contact_mass"]
 
 
 @pytest.mark.parametrize("bad", [-0.001, float("nan"), float("inf")])

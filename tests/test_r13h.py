@@ -194,7 +194,7 @@ def test_driver_period_must_fit_the_step():
 
 
 def test_env_draws_r13h_runs_with_their_own_surfaces():
-    env = gym.make("abs_gym/AbsBraking-v1", manoeuvre="mu_jump_high_low,split_mu")
+    env = gym.make("abs_gym/AbsBraking-v2", manoeuvre="mu_jump_high_low,split_mu")
     seen = set()
     for s in range(12):
         _, info = env.reset(seed=s)
@@ -215,7 +215,7 @@ def test_env_draws_r13h_runs_with_their_own_surfaces():
 
 def test_env_surface_accepts_friction_maps_and_road_classes():
     fm = FrictionMap.checkerboard(0.8, 0.4, 3.0, 3.0)
-    env = gym.make("abs_gym/AbsBraking-v1", surface=fm, road=["C", "flat"])
+    env = gym.make("abs_gym/AbsBraking-v2", surface=fm, road=["C", "flat"])
     roads = set()
     for s in range(8):
         _, info = env.reset(seed=s)
@@ -256,7 +256,7 @@ def test_flat_road_episodes_draw_what_they_drew_before():
 )
 def test_bad_env_options_are_clear(kw, match):
     with pytest.raises(ConfigError, match=match):
-        gym.make("abs_gym/AbsBraking-v1", **kw)
+        gym.make("abs_gym/AbsBraking-v2", **kw)
 
 
 def test_option_set_default_road_field():
@@ -298,11 +298,11 @@ def test_env_with_roads_and_r13h_runs_passes_check_env_and_is_deterministic():
     from gymnasium.utils.env_checker import check_env
 
     kw = {"manoeuvre": "split_mu,mu_jump_low_high", "road": "C", "action_mode": "slip_target"}
-    env = gym.make("abs_gym/AbsBraking-v1", **kw)
+    env = gym.make("abs_gym/AbsBraking-v2", **kw)
     check_env(env.unwrapped, skip_render_check=True)
     runs = []
     for _ in range(2):
-        e = gym.make("abs_gym/AbsBraking-v1", **kw)
+        e = gym.make("abs_gym/AbsBraking-v2", **kw)
         obs, _ = e.reset(seed=11)
         out = [obs]
         for _ in range(30):
@@ -314,7 +314,7 @@ def test_env_with_roads_and_r13h_runs_passes_check_env_and_is_deterministic():
 
 def test_vector_env_rows_with_different_roads():
     venv = gym.make_vec(
-        "abs_gym/AbsBraking-v1", num_envs=4, vectorization_mode="vector_entry_point",
+        "abs_gym/AbsBraking-v2", num_envs=4, vectorization_mode="vector_entry_point",
         surface=[FrictionMap.split(0.8, 0.3), "wet"], road=["flat", "B"],
         manoeuvre="straight,no_lock_high_speed/40kmh_low",
     )  # fmt: skip

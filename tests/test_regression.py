@@ -14,7 +14,11 @@ tolerances (tests/test_paper.py, tests/test_abs_bosch.py), not here; the step-si
 tests/test_simulator.py (test_convergence_of_the_step and the slow all-cells version).
 
 A change that moves the physics on purpose (new defaults, a model change) updates these numbers
-in the same commit and says why.
+in the same commit and says why. The contact mass's carcass damping default went from 0.002 s to
+0.0045 s (env -v2, 2026-12-24): the ac49223 references stay the guard of the kernels and are run
+on the -v1 plant (``PLANT_V1``, damping 0.002 s; the string models do not have that damper, so
+their cells run the defaults), and ``REFERENCE_V2_CM`` holds the contact mass's cells under the
+new default (recorded with the kernels of 42f4a74).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from __future__ import annotations
 import pytest
 
 from abs_gym import simulate
+from abs_gym.envs import PLANT_V1
 
 TOL = 1.0e-3  # 0.1 %
 
@@ -48,10 +53,36 @@ REFERENCE = {
 }
 
 
+# (scenario, surface): contact mass, package defaults (carcass damping 0.0045 s), at 42f4a74
+REFERENCE_V2_CM = {
+    ("straight", "dry"): (31.822019378590053, 2769.389430917353),
+    ("straight", "wet"): (52.920350142250456, 1608.5970482269054),
+    ("straight", "snow"): (103.41575039163746, 849.4472842934292),
+    ("turn", "dry"): (31.99591952283861, 3311.093156316866),
+    ("turn", "wet"): (53.342983005967156, 1857.5566137225194),
+    ("turn", "snow"): (103.58481230313178, 913.1354263211051),
+}
+
+
 @pytest.mark.parametrize("cell", sorted(REFERENCE), ids=lambda c: "-".join(c))
 def test_open_loop_cell_unchanged(cell):
     scen, model, surf = cell
     d_ref, f_ref = REFERENCE[cell]
-    m = simulate(scen, model, surf).metrics
+    kw = dict(PLANT_V1) if model == "contact_mass" else {}
+    m = simulate(scen, model, surf, **kw).metrics
     assert m["braking_distance_m"] == pytest.approx(d_ref, rel=TOL)
     assert m["peak_wheel_force_N"] == pytest.approx(f_ref, rel=TOL)
+
+
+@pytest.mark.parametrize("cell", sorted(REFERENCE_V2_CM), ids=lambda c: "-".join(c))
+def test_open_loop_contact_mass_cell_of_the_default_plant(cell):
+    """The default plant's contact mass (carcass damping 0.0045 s): more damping moves the
+    open-loop stop by < 0.01 % and lowers the peak force by < 0.5 % (the first ring after the
+    application is damped), the guard against an unintended change of the default."""
+    scen, surf = cell
+    d_ref, f_ref = REFERENCE_V2_CM[cell]
+    m = simulate(scen, "contact_mass", surf).metrics
+    assert m["braking_distance_m"] == pytest.approx(d_ref, rel=TOL)
+    assert m["peak_wheel_force_N"] == pytest.approx(f_ref, rel=TOL)
+    d1, f1 = REFERENCE[(scen, "contact_mass", surf)]
+    assert abs(d_ref / d1 - 1.0) < 1e-4 and 0.0 < f1 - f_ref < 5e-3 * f1

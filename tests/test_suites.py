@@ -13,7 +13,7 @@ from abs_gym.sim.r13h import env_episodes
 from agents.evaluate import evaluate_policy, main
 from agents.suite import benchmark_suite, suite_cases
 
-ENV = "abs_gym/AbsBraking-v1"
+ENV = "abs_gym/AbsBraking-v2"
 
 
 def test_suite_sizes_and_labels():

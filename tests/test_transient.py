@@ -173,11 +173,25 @@ def test_step_matches_reference_rk4(model, uw, tyre, trp, pq):
     peak = np.abs(f_r[:, :2]).max()
     if model == 0:  # exact exponential integration
         assert err < 1e-6 * peak, err
-    else:
-        # exponential Euler / ROS2 at 1 ms: within 1.5 % of the peak, or 0.2 % of Fz where the
-        # force is still small (0.5 m/s: the contact mass's ~170 Hz mode on the contact 'spring'
-        # C_Fkappa/sigma_c is damped by the L-stable scheme instead of resolved)
+    elif model == 1:
+        # exponential Euler at 1 ms: within 1.5 % of the peak, or 0.2 % of Fz where the force is
+        # still small
         assert err < max(1.5e-2 * peak, 2e-3 * 4000.0), (err, peak)
+    else:
+        # ROS2 at 1 ms, a slip step (the hardest input: in the vehicle the slip is continuous):
+        # within 4 % of the peak, or 0.2 % of Fz where the force is still small (0.5 m/s: the
+        # contact mass's ~170 Hz mode on the contact 'spring' C_Fkappa/sigma_c is damped by the
+        # L-stable scheme instead of resolved). The carcass damper's rate c/m_c (598 1/s with the
+        # default 0.0045 s x k and m_c = 1 kg; 266 1/s with -v1's 0.002 s) is resolved by less
+        # than two steps, so the error sits in the milliseconds after the step: at 70 km/h
+        # 3.6 % at 1 ms, 2.3 % at 0.5 ms, 1.1 % at 0.25 ms (0.002 s: 1.3 / 0.8 / 0.4 %); the
+        # vehicle's open-loop peak force moves by <= 0.35 % from 1 to 0.5 ms (docs/convergence.md).
+        assert err < max(4e-2 * peak, 2e-3 * 4000.0), (err, peak)
+        if uw > 1.0:  # and it converges: halving the step cuts the error by a third or more
+            inputs2 = _slip_step_inputs(uw, 60, dt / 2)
+            f_k2, _ = _kernel_run(model, p, q, inputs2, dt / 2)
+            _, f_r2 = Model(model, tyre, trp).integrate(np.zeros(6), inputs2, dt / 2, substeps=10)
+            assert np.abs(f_k2[:, :2] - f_r2[:, :2]).max() < 0.7 * err
 
 
 # ---- physics ----------------------------------------------------------------------------------

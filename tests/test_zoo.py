@@ -18,7 +18,7 @@ from agents.training import load_train_config
 
 ROOT = Path(__file__).resolve().parents[1]
 ZOO_YML = ROOT / "configs" / "train" / "zoo.yml"
-ENV = "abs_gym/AbsBrakingSlip-v1"
+ENV = "abs_gym/AbsBrakingSlip-v2"
 needs_zoo = pytest.mark.skipif(
     importlib.util.find_spec("rl_zoo3") is None,
     reason='RL Baselines3 Zoo not installed (pip install -e ".[zoo]")',
@@ -26,7 +26,7 @@ needs_zoo = pytest.mark.skipif(
 
 
 def test_zoo_config_matches_the_default_training_config():
-    """zoo.yml + the AbsBrakingSlip-v1 defaults are configs/train/default.yaml's run."""
+    """zoo.yml + the AbsBrakingSlip-v2 defaults are configs/train/default.yaml's run."""
     zoo = yaml.safe_load(ZOO_YML.read_text())
     assert list(zoo) == [ENV]
     hp = dict(zoo[ENV])
@@ -76,10 +76,10 @@ def _zoo(tmp_path: Path, *extra: str) -> subprocess.CompletedProcess:
 def test_zoo_trains_a_few_hundred_steps(tmp_path):
     r = _zoo(tmp_path, "-n", "512", "--eval-freq", "256")
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    (run,) = (tmp_path / "logs" / "ppo").glob("abs_gym-AbsBrakingSlip-v1_*")
-    model = run / "abs_gym-AbsBrakingSlip-v1.zip"
+    (run,) = (tmp_path / "logs" / "ppo").glob("abs_gym-AbsBrakingSlip-v2_*")
+    model = run / "abs_gym-AbsBrakingSlip-v2.zip"
     assert model.exists() and (run / "best_model.zip").exists()
-    assert (run / "abs_gym-AbsBrakingSlip-v1" / "vecnormalize.pkl").exists()
+    assert (run / "abs_gym-AbsBrakingSlip-v2" / "vecnormalize.pkl").exists()
     # the Zoo's evaluation env ran the slip-target decisions (10 ms), not the 2 ms default:
     # a 50-90 km/h stop is a few hundred decisions
     import numpy as np
@@ -110,4 +110,4 @@ def test_zoo_optuna_tuning_runs(tmp_path):
     )  # fmt: skip
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "Number of finished trials:  2" in r.stdout
-    assert list((tmp_path / "logs" / "ppo").glob("report_abs_gym-AbsBrakingSlip-v1_2-trials-*"))
+    assert list((tmp_path / "logs" / "ppo").glob("report_abs_gym-AbsBrakingSlip-v2_2-trials-*"))

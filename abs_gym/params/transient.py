@@ -50,9 +50,20 @@ from abs_gym.params.loading import load, require_nonnegative, require_positive
 if TYPE_CHECKING:  # pragma: no cover
     from abs_gym.params.tyre import TyreParams
 
-__all__ = ["SIGMA_STAR_MODES", "TransientParams", "default_transient", "load_transient"]
+__all__ = [
+    "DAMP_RESIDUAL_V1",
+    "SIGMA_STAR_MODES",
+    "TransientParams",
+    "default_transient",
+    "load_transient",
+]
 
 SIGMA_STAR_MODES = ("explicit", "implicit", "kinematic")
+
+DAMP_RESIDUAL_V1 = 0.002
+"""The contact mass's carcass damping of the env's ``-v0`` and ``-v1`` plants [s] (MF-Swift's
+DAMP_RESIDUAL of the MF 6.1 reference set); the package default since ``-v2`` is
+configs/tyre/transient.yaml's 0.0045 s (TMeasy's xi = 0.5 estimate, cited there)."""
 
 
 def _optional_positive(obj, *names):

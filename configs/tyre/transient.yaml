@@ -26,10 +26,17 @@ k_cy: null
 # Carcass damping c_cx, c_cy [N s/m]: null = damp_residual * k_c.
 c_cx: null
 c_cy: null
-# Stiffness-proportional damping [s]: MF-Swift's DAMP_RESIDUAL ("residual damping, proportional
-# to stiffness", 0.002 in the MF 6.1 reference set): 266 N s/m longitudinally, 287 N s/m
-# laterally with the stiffnesses above.
-damp_residual: 0.002
+# Stiffness-proportional damping [s]. Default since env -v2 (2026-12-24): 0.0045 s, TMeasy's
+# estimate of a tyre's longitudinal carcass damping, d = xi sqrt(c m_tyre) with xi = 0.5 (Rill,
+# Road Vehicle Dynamics, ch. "Tyre", as Project Chrono's TMeasy parameter estimate implements it),
+# for a 10.8 kg 235/60 R16 tyre on the carcass below: sqrt(1.33e5 N/m x 10.8 kg) x 0.5 = 598 N s/m
+# = 0.0045 s x 1.33e5 N/m (laterally 0.0045 s x 1.43e5 = 643 N s/m; the rule gives 621). The paper
+# puts the contact mass's faster settling in the step test down to "additional damping in the
+# carcass"; with 0.0045 s it settles before the modified string, the paper's order (docs/paper.md,
+# "The step test and the contact mass's carcass damping"). The earlier default, 0.002 s
+# (env -v1 and -v0, `--profile v1`), is MF-Swift's DAMP_RESIDUAL ("residual damping,
+# proportional to stiffness") of the MF 6.1 reference set: 266 / 287 N s/m here.
+damp_residual: 0.0045
 
 # Contact relaxation length sigma_c of eqs (26)-(27) [m]: null = the half contact length a(Fz),
 # "a small value such as half the contact length" (paper, after eq 27), at the current load:
