@@ -59,7 +59,7 @@ def test_spaces():
 
 
 def test_info_choice_plain_strings_and_reset_override():
-    env = gym.make("abs_gym/AbsBraking-v1", tyre_model="random", surface="random", speed=10.0)
+    env = gym.make("abs_gym/AbsBraking-v2", tyre_model="random", surface="random", speed=10.0)
     obs, info = env.reset(
         seed=3, options={"tyre_model": "contact_mass", "surface": "snow", "manoeuvre": "turn"}
     )
@@ -244,7 +244,7 @@ def test_render_rgb_array():
 
 def test_make_vec_returns_batched_env():
     venv = gym.make_vec(
-        "abs_gym/AbsBraking-v1", num_envs=3, vectorization_mode="vector_entry_point", **FAST
+        "abs_gym/AbsBraking-v2", num_envs=3, vectorization_mode="vector_entry_point", **FAST
     )
     assert isinstance(venv.unwrapped, AbsBrakingVectorEnv)
     obs, info = venv.reset(seed=0)
@@ -368,3 +368,42 @@ def test_step_infos_are_independent_and_follow_the_episode():
         assert (i["tyre_model"], i["surface"]) == (info["tyre_model"], info["surface"])
         seen.add((i["tyre_model"], i["surface"]))
     assert len(seen) > 1
+
+
+def test_lateral_huber_penalty_shape_and_validation():
+    """``lat_huber`` makes the lateral term the Huber form of e_lat/lat_scale: equal to the
+    square up to the joint, the same value and slope there, linear beyond; 0 keeps the square."""
+    from abs_gym.envs.kernel import lateral_penalty
+    from abs_gym.envs.task import RewardWeights
+    from abs_gym.errors import ConfigError
+
+    for z in (-0.7, 0.0, 0.3, 1.0):
+        assert lateral_penalty(z, 1.0) == z * z
+    for z in (-3.0, 0.5, 4.0):
+        assert lateral_penalty(z, 0.0) == z * z
+    eps = 1e-6
+    assert lateral_penalty(1.0 + eps, 1.0) == pytest.approx(1.0 + 2 * eps, rel=1e-9)
+    assert lateral_penalty(5.0, 1.0) == pytest.approx(9.0) and lateral_penalty(-5.0, 1.0) == 9.0
+    with pytest.raises(ConfigError, match="lat_huber"):
+        RewardWeights(lat_huber=-1.0)
+
+
+def test_lateral_huber_changes_only_the_lateral_term():
+    """The same episode with and without ``lat_huber``: identical trajectory and distance terms,
+    the lateral term never larger in magnitude, smaller once the deviation passes the joint."""
+    kw = dict(tyre_model="contact_mass", surface="snow", manoeuvre="turn", action_mode="valve")
+    sums = []
+    for rw in ({"lateral": 1.0}, {"lateral": 1.0, "lat_huber": 0.5}):
+        env = gym.make("abs_gym/AbsBraking-v2", reward_weights=rw, **kw)
+        env.reset(seed=3)
+        lat, dist = 0.0, 0.0
+        for _ in range(20000):
+            _, _, te, tr, info = env.step(np.array([0, 0, 0, 0]))
+            lat += info["reward_lateral"]
+            dist += info["reward_distance"]
+            if te or tr:
+                break
+        sums.append((lat, dist, info["max_lateral_deviation_m"]))
+    (lat0, d0, m0), (lat1, d1, m1) = sums
+    assert d0 == d1 and m0 == m1 and m0 > 0.5
+    assert lat0 < lat1 <= 0.0

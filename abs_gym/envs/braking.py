@@ -95,7 +95,10 @@ class AbsBrakingEnv(gym.Env):
     of wheels with slip below -0.5 while the car is faster than 3 m/s, ``e_lat`` the lateral
     deviation from the intended path (the straight line, or the arc the car was on at brake
     application), ``c_path`` that path's curvature, ``u`` the modulator commands. Default
-    weights ``w_d=1, w_l=0.5, w_y=1, w_r=1, w_s=2e-4`` (``reward_weights={...}``).
+    weights ``w_d=1, w_l=0.5, w_y=1, w_r=1, w_s=2e-4`` (``reward_weights={...}``). With
+    ``reward_weights={"lat_huber": h}`` (h > 0) the lateral term is the Huber form of
+    ``e_lat/1 m``: quadratic up to ``h`` and linear (with the same slope at the joint) beyond,
+    so that large, hardly controllable deviations (a snow turn) do not dominate the return.
 
     ``F = shaping (shaping_gamma Phi(s') - Phi(s))`` is potential-based shaping (Ng, Harada &
     Russell 1999) with ``Phi(s) = -v^2/(2 mu g)/d_ideal``, minus the remaining ideal stopping
@@ -123,7 +126,7 @@ class AbsBrakingEnv(gym.Env):
     spent with slip below -0.5 while faster than 3 m/s), ``episode_return``.
 
     ## Arguments
-    ``gymnasium.make("abs_gym/AbsBraking-v1", **kwargs)``:
+    ``gymnasium.make("abs_gym/AbsBraking-v2", **kwargs)``:
 
     * ``action_mode``: ``"valve"`` | ``"pressure_rate"`` (= ``"continuous"``, the default) |
       ``"pressure_target"`` | ``"slip_target"`` | ``"residual"``; ``channels``: 4 | 3;

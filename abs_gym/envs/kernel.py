@@ -97,7 +97,8 @@ C_SLIP_VREF = 30  # "slip_target": the gain falls in proportion to the speed bel
 C_OBS_AMAX = 31  # speed estimate: largest upward correction rate [m/s^2]
 C_OBS_PFREE = 32  # speed estimate: a wheel with less caliper pressure rolls free [Pa]
 C_SLIP_MID = 33  # "slip_target": |target| of action 0 on the log scale (0: linear scale)
-C_N = 34
+C_LAT_HUBER = 34  # lateral term quadratic up to this |e_lat|/lat_scale, linear beyond (0: always)
+C_N = 35
 
 # action modes (C_MODE)
 M_VALVE = 0
@@ -116,6 +117,17 @@ T_SHAPE = 5
 N_TERMS = 6
 TERM_NAMES = ("distance", "lock", "lateral", "yaw", "switch", "shaping")
 G = 9.81
+
+
+@njit(cache=True)
+def lateral_penalty(z, huber):
+    """The lateral term's shape of the normalised deviation ``z``: ``z^2``, or with ``huber`` > 0
+    the Huber form, ``z^2`` up to ``|z| = huber`` and ``huber (2 |z| - huber)`` beyond (the same
+    value and slope at the joint, a constant slope for large deviations)."""
+    a = abs(z)
+    if huber <= 0.0 or a <= huber:
+        return z * z
+    return huber * (2.0 * a - huber)
 
 
 @njit(cache=True)
@@ -342,7 +354,7 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
     e[E_LAT] = lat
     e[E_HEAD] = head
     e[E_MAXLAT] = max(e[E_MAXLAT], abs(lat))
-    terms[T_LAT] += -cst[C_W_LAT] * dt * (lat / cst[C_LAT_SCALE]) ** 2
+    terms[T_LAT] += -cst[C_W_LAT] * dt * lateral_penalty(lat / cst[C_LAT_SCALE], cst[C_LAT_HUBER])
     r_ref = x[S_U] * rs[RS_REF_CURV]
     terms[T_YAW] += -cst[C_W_YAW] * dt * ((x[S_R] - r_ref) / cst[C_YAW_SCALE]) ** 2
     sw = 0.0

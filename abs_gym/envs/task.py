@@ -54,6 +54,7 @@ class RewardWeights:
     yaw: float = 1.0
     switch: float = 2.0e-4
     lat_scale: float = 1.0  # [m]
+    lat_huber: float = 0.0  # lateral term linear beyond |e_lat| = lat_huber x lat_scale (0: never)
     yaw_scale: float = 0.5  # [rad/s]
     lock_slip: float = -0.5  # kappa below this counts as a locked wheel
     lock_speed: float = 3.0  # ... when the vehicle is faster than this [m/s]
@@ -68,6 +69,8 @@ class RewardWeights:
                 raise ConfigError(f"reward weight {name} must be >= 0")
         if self.lat_scale <= 0 or self.yaw_scale <= 0:
             raise ConfigError("reward lat_scale and yaw_scale must be positive")
+        if self.lat_huber < 0:
+            raise ConfigError("reward lat_huber must be >= 0 (0: the quadratic lateral term)")
 
 
 def reward_weights(value: Any) -> RewardWeights:
@@ -156,6 +159,7 @@ class TaskParams:
             K.C_V_STOP: self.v_stop,
             K.C_T_MAX: self.max_episode_time,
             K.C_LAT_SCALE: w.lat_scale,
+            K.C_LAT_HUBER: w.lat_huber,
             K.C_YAW_SCALE: w.yaw_scale,
             K.C_N_CH: self.channels,
             K.C_PRIV: 1.0 if self.privileged else 0.0,
