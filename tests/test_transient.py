@@ -311,7 +311,10 @@ def test_contact_mass_carcass_damping_at_standstill(tyre, pq):
     for model in (0, 2):
         res = run_rig(NAMES[model], 0.5, 5e-5, uw=0.0, fz=fz, i_w=i_w, omega0=0.05,
                       brake_torque=0.0)  # fmt: skip
-        f_meas, z_meas = _log_decrement(res.t, res.fx)
+        # the peaks after 20 ms: the contact mass's ~180 Hz contact mode (damping ratio 0.26
+        # with the default carcass damping) has decayed by then, so they are the wheel-tyre mode's
+        late = res.t > 0.02
+        f_meas, z_meas = _log_decrement(res.t[late], res.fx[late])
         lam = _linear_standstill_modes(tyre, q, fz, i_w, model)
         osc = lam[np.abs(lam.imag) > 1.0]
         mode = osc[np.argmin(np.abs(osc.imag))]
@@ -338,16 +341,29 @@ def test_contact_mass_force_overshoot_less_than_strings_with_wheel(tyre):
 
 
 def test_contact_mass_insensitive_to_mc(tyre, trp):
-    """The rim force response below ~50 Hz hardly depends on the contact mass m_c."""
+    """The rim force response below ~50 Hz hardly depends on the contact mass m_c: after a 50 Hz
+    first-order low-pass the responses to a slip step with m_c = 0.5, 1 and 2 kg agree within 2 %
+    of the peak (measured 0.7 / 1.0 % with the default carcass damping); unfiltered they differ
+    by ~3 % only in the millisecond after the step (the contact mass's own fast response)."""
+    dt = 1e-4
+    a = dt / (dt + 1.0 / (2.0 * math.pi * 50.0))
+
+    def low_pass(x):
+        y = np.zeros_like(x)
+        for i in range(1, len(x)):
+            y[i] = y[i - 1] + a * (x[i] - y[i - 1])
+        return y
+
     runs = []
     for m_c in (0.5, 1.0, 2.0):
-        res = run_rig("contact_mass", 0.15, 1e-4, uw=U70, fz=4000.0,
+        res = run_rig("contact_mass", 0.15, dt, uw=U70, fz=4000.0,
                       transient=replace(trp, m_c=m_c),
                       kappa=lambda t: np.where(t >= 0.02, -0.05, 0.0))  # fmt: skip
         runs.append(res.fx)
     scale = np.abs(runs[1]).max()
-    assert np.abs(runs[0] - runs[1]).max() < 0.03 * scale
-    assert np.abs(runs[2] - runs[1]).max() < 0.03 * scale
+    for j in (0, 2):
+        assert np.abs(low_pass(runs[j]) - low_pass(runs[1])).max() < 0.02 * scale
+        assert np.abs(runs[j] - runs[1]).max() < 0.04 * scale
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -444,7 +460,10 @@ def test_step_converges_when_dt_halved(model, pq):
     fine = run(1e-3 / 16)
     errs = [np.abs(run(dt)[:, :2] - fine[:, :2]).max() for dt in (1e-3, 5e-4, 2.5e-4)]
     scale = np.abs(fine[:, :2]).max()
-    assert errs[0] < 0.02 * scale, errs
+    # the contact mass's carcass damper (c/m_c ~ 600 1/s with the default 0.0045 s x k) is
+    # resolved by under two 1 ms steps, so a slip step costs it more (4.8 % here; 2 % with -v1's
+    # 0.002 s): see test_step_matches_reference_rk4
+    assert errs[0] < (0.06 if model == 2 else 0.02) * scale, errs
     if model == 0:
         assert errs[0] < 1e-6 * scale  # exact for inputs held per step
     else:

@@ -27,7 +27,9 @@
 #            snow 83.88/83.95/83.94 (82.83/82.46/82.27)
 #   turn     dry 28.02/26.69/26.82 (29.44/25.50/25.55)  wet 45.31/44.21/44.07 (49.12/42.86/42.87)
 #            snow 94.03/93.15/93.29 (96.65/89.01/88.87)
-# (values of the unrounded search point; docs/paper/tables.md has the shipped set's.)
+# (values of the unrounded search point on the -v1 plant, contact-mass carcass damping 0.002 s;
+# docs/paper/tables.md has the shipped set's on the current defaults: the contact mass then
+# 25.54 / 42.03 / 83.85 m straight, 26.69 / 44.76 / 93.30 m turn, the string models unchanged.)
 # What moved against bosch_v0.yaml: a much higher -a (204 vs 150 rad/s^2: the wheel-tyre mode
 # at small slip no longer ends phase 7 early, the slip guard does the releases past the peak),
 # a smaller lambda_1 (0.040 vs 0.08: the first release comes sooner after -a), a longer phase-4
