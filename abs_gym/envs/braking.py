@@ -182,11 +182,15 @@ class AbsBrakingEnv(gym.Env):
     from ``self.np_random`` (``reset(seed=...)``).
 
     ## Version History
+    * v2 (2026-12-24): the contact mass's carcass damping is 0.0045 s x the carcass stiffness
+      (TMeasy's xi = 0.5 estimate, configs/tyre/transient.yaml) instead of 0.002 s; the string
+      models are unchanged. Same kwargs as v1; ``abs_gym/AbsBraking-v1`` etc. stay registered
+      with ``abs_gym.envs.PLANT_V1``. ``reward_weights`` accepts ``lat_huber``.
     * v1, issue 12 (new options, defaults unchanged: the flat uniform road is bit for bit the
       same plant): ``surface`` accepts friction maps, ``road`` ISO 8608 profiles, ``manoeuvre``
       the UN R13-H test runs; ``info["road"]``.
     * v1: the "one plant" defaults (docs/paper.md, "The plant"): friction scaling ``"curve"``,
-      the recalibrated Bosch ABS (adaptive speed estimate, no slip guard in its phase-4 hold),
+      the recalibrated Bosch ABS (fastest-wheel speed estimate, no slip guard in its phase-4 hold),
       the modified string's sigma* at the kinematic slip, a 20 deg turn. Same kwargs as v0.
       Also new in this release (for the v1 and the v0 ids alike): the action modes
       ``"pressure_target"``, ``"slip_target"``, ``"residual"`` (``"continuous"`` is now an alias

@@ -1,7 +1,7 @@
 algo: ppo
 total_timesteps: 500000
 n_envs: 16
-seed: 0
+seed: 2
 normalize_obs: true
 normalize_reward: true
 checkpoint_freq: 50000
@@ -12,9 +12,10 @@ env:
   manoeuvre: random
   speed_range_kmh:
   - 50
-  - 90
+  - 75
   extra:
     decision_period: 0.01
+    parallel: true
     shaping: 1.0
     shaping_gamma: 1.0
     slip_target_mid: 0.1
@@ -35,6 +36,7 @@ eval:
   speed_kmh:
   - 55
   - 85
+  criterion: total
 learner:
   slip_features: false
   action: rate
@@ -62,7 +64,7 @@ hyperparams:
     n_epochs: 10
     gamma: 0.95
     gae_lambda: 0.95
-    learning_rate: 0.0003
+    learning_rate: lin_3e-4
     clip_range: 0.2
     ent_coef: 0.0
     policy_kwargs:
