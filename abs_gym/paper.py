@@ -217,25 +217,19 @@ def _v1_cm_damping() -> float:
     return DAMP_RESIDUAL_V1
 
 
+_DEFAULT_PROFILE = {
+    "friction_scaling": DEFAULT_FRICTION_SCALING,
+    "turn_hand_wheel_deg": TURN_HAND_WHEEL_DEG,
+    "pedal_apply_time_s": PEDAL_APPLY_TIME,
+    "ms_sigma_star": _default_sigma_star(),
+    "abs_config": "bosch.yaml",
+    "dt": DEFAULT_DT,
+    "cm_damping": _default_cm_damping(),
+}
+
 PROFILES = {
-    "default": {
-        "friction_scaling": DEFAULT_FRICTION_SCALING,
-        "turn_hand_wheel_deg": TURN_HAND_WHEEL_DEG,
-        "pedal_apply_time_s": PEDAL_APPLY_TIME,
-        "ms_sigma_star": _default_sigma_star(),
-        "abs_config": "bosch.yaml",
-        "dt": DEFAULT_DT,
-        "cm_damping": _default_cm_damping(),
-    },
-    "v1": {
-        "friction_scaling": DEFAULT_FRICTION_SCALING,
-        "turn_hand_wheel_deg": TURN_HAND_WHEEL_DEG,
-        "pedal_apply_time_s": PEDAL_APPLY_TIME,
-        "ms_sigma_star": _default_sigma_star(),
-        "abs_config": "bosch.yaml",
-        "dt": DEFAULT_DT,
-        "cm_damping": _v1_cm_damping(),
-    },
+    "default": _DEFAULT_PROFILE,
+    "v1": {**_DEFAULT_PROFILE, "cm_damping": _v1_cm_damping()},
     "v0": {
         "friction_scaling": "peak",
         "turn_hand_wheel_deg": 90.0,
