@@ -70,6 +70,7 @@ from abs_gym.params.surface import (
     FRICTION_SCALINGS,
     check_friction_scaling,
 )
+from abs_gym.params.transient import DAMP_RESIDUAL_V1
 from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.scenarios import (
     PEDAL_APPLY_TIME,
@@ -211,12 +212,6 @@ def _default_cm_damping() -> float:
     return float(default_transient().damp_residual)
 
 
-def _v1_cm_damping() -> float:
-    from abs_gym.params.transient import DAMP_RESIDUAL_V1
-
-    return DAMP_RESIDUAL_V1
-
-
 _DEFAULT_PROFILE = {
     "friction_scaling": DEFAULT_FRICTION_SCALING,
     "turn_hand_wheel_deg": TURN_HAND_WHEEL_DEG,
@@ -229,7 +224,7 @@ _DEFAULT_PROFILE = {
 
 PROFILES = {
     "default": _DEFAULT_PROFILE,
-    "v1": {**_DEFAULT_PROFILE, "cm_damping": _v1_cm_damping()},
+    "v1": {**_DEFAULT_PROFILE, "cm_damping": DAMP_RESIDUAL_V1},
     "v0": {
         "friction_scaling": "peak",
         "turn_hand_wheel_deg": 90.0,
@@ -237,7 +232,7 @@ PROFILES = {
         "ms_sigma_star": "explicit",
         "abs_config": "bosch_v0.yaml",
         "dt": DEFAULT_DT,
-        "cm_damping": _v1_cm_damping(),
+        "cm_damping": DAMP_RESIDUAL_V1,
     },
 }
 """Settings of the reproduction. ``default``: the package defaults, the paper's system as best
@@ -344,7 +339,7 @@ def run_study(
                  ("pedal_apply_time_s", pedal_apply_time_s), ("cm_damping", cm_damping)):  # fmt: skip
         if v is not None:
             st[k] = v
-    cm = None if st["cm_damping"] == _default_cm_damping() else float(st["cm_damping"])
+    cm = None if st["cm_damping"] == _DEFAULT_PROFILE["cm_damping"] else float(st["cm_damping"])
     sims = study_simulators(st["friction_scaling"], st["ms_sigma_star"], st["dt"], cm)
     scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])
     ctrl = BoschAbs(_abs_params(st["abs_config"]))
@@ -916,7 +911,8 @@ def main(argv=None) -> int:
         default=None,
         metavar="SECONDS",
         help=f"carcass damping of the contact mass, c = SECONDS x carcass stiffness (default "
-        f"{_default_cm_damping():g}, TMeasy's xi = 0.5 rule; 0.002 = MF-Swift's DAMP_RESIDUAL, "
+        f"{_DEFAULT_PROFILE['cm_damping']:g}, TMeasy's xi = 0.5 rule; {DAMP_RESIDUAL_V1:g} = "
+        "MF-Swift's DAMP_RESIDUAL, "
         "env -v1; docs/paper.md)",
     )
     args = ap.parse_args(argv)

@@ -24,25 +24,6 @@ ENV_ID = "abs_gym/AbsBraking-v2"
 """The current id of the braking env."""
 
 
-def plant_v0() -> dict:
-    """Env kwargs that give the first release's plant (the ``-v0`` ids)."""
-    import dataclasses
-
-    from abs_gym._paths import config_path
-    from abs_gym.params.transient import DAMP_RESIDUAL_V1, default_transient
-
-    tr = dataclasses.replace(
-        default_transient(), sigma_star="explicit", damp_residual=DAMP_RESIDUAL_V1
-    )
-    return {
-        "friction_scaling": "peak",
-        "abs_params": str(config_path("abs", "bosch_v0.yaml")),
-        "transient": tr,
-        "turn_hand_wheel_deg": 90.0,
-        "pedal_apply_time": 0.15,
-    }
-
-
 def plant_v1() -> dict:
     """Env kwargs that give the ``-v1`` plant: the defaults with the contact mass's carcass
     damping of 2026-12-16 (``DAMP_RESIDUAL_V1`` = 0.002 s)."""
@@ -51,6 +32,23 @@ def plant_v1() -> dict:
     from abs_gym.params.transient import DAMP_RESIDUAL_V1, default_transient
 
     return {"transient": dataclasses.replace(default_transient(), damp_residual=DAMP_RESIDUAL_V1)}
+
+
+def plant_v0() -> dict:
+    """Env kwargs that give the first release's plant (the ``-v0`` ids)."""
+    import dataclasses
+
+    from abs_gym._paths import config_path
+
+    # the -v1 plant's transient parameters (its carcass damping) with the explicit sigma*
+    tr = dataclasses.replace(plant_v1()["transient"], sigma_star="explicit")
+    return {
+        "friction_scaling": "peak",
+        "abs_params": str(config_path("abs", "bosch_v0.yaml")),
+        "transient": tr,
+        "turn_hand_wheel_deg": 90.0,
+        "pedal_apply_time": 0.15,
+    }
 
 
 PLANT_V0 = plant_v0()
