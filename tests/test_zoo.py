@@ -111,3 +111,20 @@ def test_zoo_optuna_tuning_runs(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "Number of finished trials:  2" in r.stdout
     assert list((tmp_path / "logs" / "ppo").glob("report_abs_gym-AbsBrakingSlip-v2_2-trials-*"))
+
+
+@pytest.mark.filterwarnings("ignore:.*is out of date")
+def test_zoo_policy_of_another_plant_version_is_refused(tmp_path):
+    """A Zoo run trained on an older id (here -v1, the plant before the contact-mass damping
+    change) is refused before its model is read: the benchmark scores on ENV_ID's plant."""
+    from abs_gym.errors import ConfigError
+    from agents.zoo import load_zoo_policy
+
+    env_dir = tmp_path / "abs_gym-AbsBrakingSlip-v1"
+    env_dir.mkdir()
+    (env_dir / "args.yml").write_text(  # the Zoo's format: an OrderedDict dump
+        "!!python/object/apply:collections.OrderedDict\n- - - env\n    - abs_gym/AbsBrakingSlip-v1\n"
+    )
+    (tmp_path / "abs_gym-AbsBrakingSlip-v1.zip").write_bytes(b"not a model")
+    with pytest.raises(ConfigError, match="another plant version"):
+        load_zoo_policy(tmp_path)
