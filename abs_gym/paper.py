@@ -262,6 +262,15 @@ def _abs_params(abs_config):
     return BoschAbsParams.from_yaml(p)
 
 
+def friction_scaling_arg(text: str) -> str:
+    """argparse ``type`` of a friction scaling (:func:`abs_gym.params.surface.check_friction_scaling`;
+    the error names the valid ones)."""
+    try:
+        return check_friction_scaling(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def study_simulators(
     friction_scaling: str = DEFAULT_FRICTION_SCALING,
     ms_sigma_star: str = "explicit",
@@ -864,12 +873,14 @@ def main(argv=None) -> int:
     )
     ap.add_argument(
         "--friction-scaling",
-        choices=FRICTION_SCALINGS,
+        type=friction_scaling_arg,
         default=None,
+        metavar="{" + ",".join(FRICTION_SCALINGS) + ",curve^K}",
         help="how a surface scales the tyre: 'curve' (the whole force-slip curve scales with mu, "
         "relaxation lengths with it, the carcass is the tyre's), 'peak' (LMUX/LMUY only: the "
-        "peak slip falls with mu) or 'curve_file_sigma' (as 'curve', with the file's "
-        "relaxation lengths and a carcass scaled with mu)",
+        "peak slip falls with mu), 'curve_file_sigma' (as 'curve', with the file's "
+        "relaxation lengths and a carcass scaled with mu) or 'curve^K', 0 <= K <= 1 (slip "
+        "stiffnesses and relaxation lengths scale with mu^K, the carcass is the tyre's)",
     )
     ap.add_argument(
         "--turn-hand-wheel",

@@ -42,6 +42,7 @@ from abs_gym.paper import (
     PAPER_TABLE4,
     PROFILES,
     SURFACES,
+    friction_scaling_arg,
     study_scenarios,
     study_simulators,
 )
@@ -258,7 +259,7 @@ def main(argv=None) -> int:
     a.add_argument("out")
     a.add_argument("--minutes", type=float, default=30.0)
     a.add_argument("--seed", type=int, default=1)
-    a.add_argument("--friction", default=None)
+    a.add_argument("--friction", type=friction_scaling_arg, default=None)
     a.add_argument("--around", default=None, help="a search's OUT.jsonl or an ABS YAML")
     a.add_argument("--w-find", type=float, default=2.0)
     b = sub.add_parser("best")

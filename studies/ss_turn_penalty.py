@@ -1,7 +1,7 @@
 """Where the stretched string's turn penalty comes from: braking distance per speed band.
 
     python -m studies.ss_turn_penalty [--surfaces dry wet snow] [--cm-damping S]
-        [--friction-scaling curve|peak|curve_file_sigma]
+        [--friction-scaling curve|peak|curve_file_sigma|curve^K]
 
 For the straight stop and the turn of the study (package defaults otherwise), each model's
 distance covered while the car's speed falls through the bands 19.4-16-12-8-5-3-2-0 m/s (from the
@@ -22,10 +22,10 @@ from abs_gym.paper import (
     PROFILES,
     SURFACES,
     _abs_params,
+    friction_scaling_arg,
     study_scenarios,
     study_simulators,
 )
-from abs_gym.params.surface import FRICTION_SCALINGS
 from abs_gym.sim.controllers import BoschAbs
 
 BANDS = (np.inf, 16.0, 12.0, 8.0, 5.0, 3.0, 2.0, 0.0)
@@ -47,7 +47,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m studies.ss_turn_penalty", description=__doc__)
     ap.add_argument("--surfaces", nargs="+", choices=SURFACES, default=list(SURFACES))
     ap.add_argument("--cm-damping", type=float, default=None, metavar="SECONDS")
-    ap.add_argument("--friction-scaling", choices=FRICTION_SCALINGS, default=None)
+    ap.add_argument("--friction-scaling", type=friction_scaling_arg, default=None)
     args = ap.parse_args(argv)
     st = PROFILES["default"]
     sims = study_simulators(args.friction_scaling or st["friction_scaling"],

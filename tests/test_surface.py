@@ -216,7 +216,8 @@ def test_curve_scaling_option_is_validated():
     from abs_gym.paper import run_study
 
     with pytest.raises(
-        ConfigError, match=r"unknown friction_scaling 'shape'.*valid: curve, peak, curve_file_sigma"
+        ConfigError,
+        match=r"unknown friction_scaling .shape.*valid: curve, peak, curve_file_sigma, curve\^K",
     ):
         run_study(quick=True, progress=False, friction_scaling="shape")
     from abs_gym.sim.simulator import Simulator
@@ -265,3 +266,87 @@ def test_in_kernel_curve_scaling_equals_a_scaled_tyre_file(name, fz):
     # the multipliers are those of "peak" to the accuracy of the peak search (D does not depend on K)
     mp = friction_scale(tp, s, fz, "peak")
     assert mp == pytest.approx((mx, my), rel=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(TABLE_1))
+@pytest.mark.parametrize("k", [0.3, 0.5])
+def test_curve_power_scaling_is_a_tyre_file_with_the_slip_stiffness_times_mu_to_k(name, k):
+    """ "curve^K": the kernels' forces are those of a tyre file whose LKX, LKY carry mu_x^K,
+    mu_y^K (NumPy reference on that file), the relaxation lengths scale with them, the contact
+    mass keeps the file's carcass (one tyre), and the peak slip lies between "peak" and "curve"."""
+    from abs_gym.params.surface import packed_for_scaling, scaling_slots
+    from abs_gym.params.transient import default_transient
+    from abs_gym.physics import magic_formula as mf
+    from abs_gym.physics import transient as tr
+
+    tp = default_tyre()
+    s = load_surface(name)
+    fz = 3500.0
+    scaling = f"curve^{k}"
+    assert scaling_slots(scaling) == (k, 1.0)
+    mx, my = friction_scale(tp, s, fz, scaling)
+    c = tp.coefficients
+    tk = tp.with_overrides(LKX=c["LKX"] * mx**k, LKY=c["LKY"] * my**k)
+    p = packed_for_scaling(tp.pack(), scaling)
+    kappa = np.linspace(-1.0, 0.5, 151)
+    for alpha in (0.0, 0.05, -0.12):
+        want = np.array(ref.forces(tk, fz, kappa, alpha, 0.0, mx, my)[:2])
+        got = np.array([mf.mf_forces(p, fz, kk, alpha, 0.0, mx, my)[:2] for kk in kappa]).T
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-7)
+    px, _ = _peak_mu_dense(tk, fz, mx, my)
+    assert px == pytest.approx(s.mu, rel=2e-5)
+    ld = mf.mf_load_terms(p, fz, 0.0, mx, my)
+    sk, sa = tr._string_lengths(p, fz, 0.0, ld)
+    sk_f, sa_f = ref.relaxation_lengths(tp, fz)
+    assert sk == pytest.approx(mx**k * sk_f, rel=1e-12)
+    assert sa == pytest.approx(my**k * sa_f, rel=1e-12)
+    q = default_transient().pack(tp)
+    base = np.array(tr._carcass(tp.pack(), q, fz, mf.mf_load_terms(tp.pack(), fz, 0.0, mx, my)))
+    np.testing.assert_allclose(np.array(tr._carcass(p, q, fz, ld)), base, rtol=1e-12)
+    s_file = abs(_peak_slip(tp, fz, 1.0, 1.0))
+    s_peak = abs(_peak_slip(tp, fz, mx, my))
+    s_k = abs(_peak_slip(tk, fz, mx, my))
+    if mx < 0.99:
+        assert s_peak < s_k < s_file
+
+
+def test_curve_power_zero_and_one_are_peak_and_curve():
+    """ "curve^0" brakes as "peak" and "curve^1" as "curve", bit for bit (wet, contact mass)."""
+    from abs_gym.sim.api import simulate
+
+    for alias, named in (("curve^0", "peak"), ("curve^1", "curve")):
+        a, b = (simulate("straight", "contact_mass", "wet", controller="bosch",
+                         friction_scaling=f, t_max=2.0) for f in (alias, named))  # fmt: skip
+        np.testing.assert_array_equal(a.traces["speed"], b.traces["speed"])
+        np.testing.assert_array_equal(a.traces["omega"], b.traces["omega"])
+
+
+@pytest.mark.parametrize("bad", ["curve^2", "curve^-0.1", "curve^x", "curve^nan", "curve^"])
+def test_curve_power_exponent_is_validated(bad):
+    from abs_gym.params.surface import check_friction_scaling
+
+    with pytest.raises(ConfigError, match=r"exponent K of 'curve\^K' must be a number in \[0, 1\]"):
+        check_friction_scaling(bad)
+    from abs_gym.paper import main
+
+    with pytest.raises(SystemExit):
+        main(["--quick", "--friction-scaling", bad])
+
+
+def test_env_takes_the_curve_power_scaling():
+    """gym.make(..., friction_scaling="curve^0.5") reaches the kernels (surface slots of the
+    batch's packed tyre) and runs; an exponent out of range is refused by name."""
+    import gymnasium as gym
+
+    import abs_gym  # noqa: F401 - registers the env ids
+    from abs_gym.envs import ENV_ID
+    from abs_gym.physics import tyre_layout as L
+
+    env = gym.make(ENV_ID, friction_scaling="curve^0.5")
+    p = env.unwrapped.core.batch.sim.p
+    assert (p[L.I_SURF_KEXP], p[L.I_SURF_SIGMA]) == (0.5, 1.0)
+    env.reset(seed=3)
+    obs, *_ = env.step(env.action_space.sample())
+    assert np.all(np.isfinite(obs))
+    with pytest.raises(ConfigError, match=r"curve\^1\.5"):
+        gym.make(ENV_ID, friction_scaling="curve^1.5")

@@ -159,7 +159,7 @@ class AbsBrakingEnv(gym.Env):
     * ``vehicle``, ``tyre``, ``transient``, ``brakes``, ``abs_params``, ``dt``: plant
       parameters (objects or YAML paths), defaults from ``configs/``;
     * ``friction_scaling``: how a surface scales the tyre, ``"curve"`` (default) | ``"peak"`` |
-      ``"curve_file_sigma"`` (:mod:`abs_gym.params.surface`);
+      ``"curve_file_sigma"`` | ``"curve^K"`` with 0 <= K <= 1 (:mod:`abs_gym.params.surface`);
     * ``turn_hand_wheel_deg``, ``pedal_apply_time``: the driver of the manoeuvres (defaults
       :data:`abs_gym.sim.scenarios.TURN_HAND_WHEEL_DEG`, ``PEDAL_APPLY_TIME``);
     * ``sensor``: the wheel-speed sensors and the env's ECU, ``"ideal"`` (default: the true

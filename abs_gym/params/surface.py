@@ -9,7 +9,8 @@ this for a given tyre and static load; the kernels take them as ``mu_x``, ``mu_y
 The friction coefficient does not vary with speed in this model; ``v_ref`` records the speed the
 value refers to (Table 1).
 
-Three readings of "the peak factor D is modified" (``FRICTION_SCALINGS``), applied inside the
+Three readings of "the peak factor D is modified" (``FRICTION_SCALINGS``) and a family between
+two of them (``"curve^K"``), applied inside the
 kernels per wheel through the multipliers ``mu_x``, ``mu_y`` (``p[I_SURF_KEXP]``,
 ``p[I_SURF_SIGMA]``, set by :func:`packed_for_scaling`), so that one tyre serves every surface
 and the surface can change per episode:
@@ -36,6 +37,13 @@ and the surface can change per episode:
   its carcass changes with the road. (The first "paper profile" of 2026-12-14 kept the contact
   mass on the file's carcass: three different tyres on low friction; no longer available.)
 
+* ``"curve^K"`` with 0 <= K <= 1 (e.g. ``"curve^0.5"``): between the two. The slip stiffnesses
+  scale with (mu_x)^K, where mu_x is the LMUX multiplier of the surface (the surface's friction
+  over the tyre file's), and the relaxation lengths with them, so the carcass C_F/sigma is the
+  file's on every surface (the three models share one tyre, as under ``"curve"``); the slip of
+  the force peak falls as mu_x^(1 - K). ``"curve^1"`` is ``"curve"``, ``"curve^0"`` is ``"peak"``.
+  Runs on the scalar tyre step for K other than 0 and 1 (the lane kernels need no ``pow``).
+
 Measured mu-slip curves lie between "peak" and "curve": Burckhardt's (``../shared/refdata/abs``)
 peak slips are 0.17 dry asphalt, 0.13 wet asphalt, 0.06 snow (mu 1.17/0.80/0.19).
 :func:`curve_scaled_tyre` builds a tyre file whose coefficients carry the "curve" scaling for
@@ -60,24 +68,54 @@ MU_MAX = 1.5
 """Largest friction coefficient accepted for a surface."""
 
 FRICTION_SCALINGS = ("curve", "peak", "curve_file_sigma")
-"""How a surface scales the Magic Formula: see the module docstring (the first is the default)."""
+"""The named friction scalings (module docstring; the first is the default). ``"curve^K"``
+(0 <= K <= 1) is accepted as well: :func:`check_friction_scaling`."""
 
 DEFAULT_FRICTION_SCALING = "curve"
 
 _SCALING_SLOTS = {"peak": (0.0, 0.0), "curve": (1.0, 1.0), "curve_file_sigma": (1.0, 0.0)}
+_CURVE_POWER = "curve^"
+
+
+def _curve_power(scaling: str) -> float | None:
+    """K of ``"curve^K"``, None if ``scaling`` is not of that form; ConfigError for a K that is
+    not a number in [0, 1]."""
+    if not scaling.startswith(_CURVE_POWER):
+        return None
+    text = scaling[len(_CURVE_POWER) :]
+    try:
+        k = float(text)
+    except ValueError:
+        k = math.nan
+    if not (0.0 <= k <= 1.0):  # also NaN and inf
+        raise ConfigError(
+            f"friction_scaling {scaling!r}: the exponent K of 'curve^K' must be a number in "
+            f"[0, 1], got {text!r}"
+        )
+    return k
 
 
 def check_friction_scaling(scaling) -> str:
-    """``scaling`` if it is one of :data:`FRICTION_SCALINGS`, else a ConfigError naming them."""
-    if not isinstance(scaling, str) or scaling not in FRICTION_SCALINGS:
-        from abs_gym.params.loading import closest
+    """``scaling`` if it is one of :data:`FRICTION_SCALINGS` or ``"curve^K"`` with 0 <= K <= 1,
+    else a ConfigError naming them."""
+    if isinstance(scaling, str) and (scaling in FRICTION_SCALINGS or _curve_power(scaling)
+                                     is not None):  # fmt: skip
+        return scaling
+    from abs_gym.params.loading import closest
 
-        hint = f"did you mean {closest(str(scaling), FRICTION_SCALINGS)!r}? " if isinstance(
-            scaling, str) else ""  # fmt: skip
-        raise ConfigError(
-            f"unknown friction_scaling {scaling!r}; {hint}valid: {', '.join(FRICTION_SCALINGS)}"
-        )
-    return scaling
+    hint = f"did you mean {closest(str(scaling), FRICTION_SCALINGS)!r}? " if isinstance(
+        scaling, str) else ""  # fmt: skip
+    raise ConfigError(
+        f"unknown friction_scaling {scaling!r}; {hint}valid: {', '.join(FRICTION_SCALINGS)}, "
+        f"curve^K (0 <= K <= 1)"
+    )
+
+
+def scaling_slots(scaling: str) -> tuple[float, float]:
+    """The kernels' surface slots ``(I_SURF_KEXP, I_SURF_SIGMA)`` of the friction scaling: the
+    exponent of mu_x on the slip stiffnesses, and 1.0 if the relaxation lengths follow them."""
+    k = _curve_power(check_friction_scaling(scaling))
+    return _SCALING_SLOTS[scaling] if k is None else (k, 1.0)
 
 
 def packed_for_scaling(p: np.ndarray, scaling: str) -> np.ndarray:
@@ -86,7 +124,7 @@ def packed_for_scaling(p: np.ndarray, scaling: str) -> np.ndarray:
     ``mu_x``, ``mu_y`` act as the friction scaling ``scaling`` (module docstring)."""
     from abs_gym.physics import tyre_layout as L
 
-    kexp, sig = _SCALING_SLOTS[check_friction_scaling(scaling)]
+    kexp, sig = scaling_slots(scaling)
     q = np.array(p, dtype=np.float64, copy=True)
     q[L.I_SURF_KEXP] = kexp
     q[L.I_SURF_SIGMA] = sig

@@ -22,7 +22,7 @@ carry ``mu_contact`` (n, 4)). ``road``: the road profile, None (flat), an ISO 86
 Overrides (keyword arguments): ``dt`` [s] physics step (default :data:`DEFAULT_DT`),
 ``record_every`` (trace decimation), ``vehicle`` / ``tyre`` / ``transient`` / ``brakes``
 (parameter objects or YAML paths), ``friction_scaling`` (how a surface scales the tyre,
-:data:`abs_gym.params.surface.FRICTION_SCALINGS`, default ``"curve"``), ``sensor``
+:data:`abs_gym.params.surface.FRICTION_SCALINGS` or ``"curve^K"``, default ``"curve"``), ``sensor``
 (``"ideal"`` default | ``"tone_ring"`` | a SensorParams), ``faults`` (FaultSpecs, onsets after
 the brake application) and ``seed`` (the tone ring's noise), and the scenario factory's own arguments (e.g. ``v0``,
 ``t_brake``, ``p_brake``, see :mod:`abs_gym.sim.scenarios`). Unknown names raise ConfigError
