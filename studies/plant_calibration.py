@@ -4,10 +4,12 @@ Purpose: the search behind ``configs/abs/bosch.yaml`` (docs/paper.md, "The plant
 spread of the reproduction over +-5 % changes of the ABS values and over the physics step.
 
     python -m studies.plant_calibration search OUT.jsonl --minutes 30 --seed 1 \\
-        [--friction curve] [--around OUT_OR_YAML] [--w-find 2]
+        [--friction curve] [--around OUT_OR_YAML] [--w-find 2] [--adaptive-slip]
     python -m studies.plant_calibration best OUT.jsonl [--n 3]
     python -m studies.plant_calibration ensemble --n 40 --seed 5 [--spread 0.05] [--abs bosch.yaml]
-    python -m studies.plant_calibration steps [--abs bosch.yaml]
+        [--friction curve] [--pedal-apply-time S]
+    python -m studies.plant_calibration steps [--abs bosch.yaml] [--friction curve]
+        [--pedal-apply-time S]
 
 ``search``: random search over the nine timing/threshold values and the speed-estimate margin of
 the 8-phase cycle (one parameter set for all three tyre models and all surfaces, as in the paper),
@@ -19,6 +21,8 @@ study's findings (stretched string >= 8 % longer in the turn, modified string an
 within 2 % in the turn, straight-line spread < 5 %) + 3 x the shortfall of the Bosch ABS
 efficiency (ideal / actual straight distance) below 0.86 dry, 0.89 wet and snow. Half of the
 samples are uniform over the space, half within +-15 % of the best so far (or of ``--around``).
+``--adaptive-slip``: the speed estimate is the adaptive one and the slip thresholds scale with
+the measured deceleration (``slip_decel_ref``, searched over :data:`ADAPTIVE_SLIP_SPACE`).
 
 ``ensemble``: N sets, each value of the shipped set times U(1 - spread, 1 + spread): medians and
 quartiles of the 18 cells, the findings and the efficiencies. ``steps``: the 18 cells at dt =
@@ -66,6 +70,7 @@ SPACE = {  # uniform ranges of the search
     "slip_guard": (0.04, 0.35),
     "vref_margin": (0.3, 3.0),
 }
+ADAPTIVE_SLIP_SPACE = {"slip_decel_ref": (2.0, 9.0)}  # [m/s^2], with --adaptive-slip
 TIMINGS = ("t_apply_delay", "t_hold_6", "t_pulse", "t_pause")
 
 
@@ -125,8 +130,10 @@ def objective(d: dict, w_find: float = 2.0) -> float:
                  + 3 * eff)  # fmt: skip
 
 
-def _setup(friction: str | None = None, dt: float | None = None):
+def _setup(friction: str | None = None, dt: float | None = None, ramp: float | None = None):
     st = dict(PROFILES["default"])
+    if ramp is not None:
+        st["pedal_apply_time_s"] = ramp
     sims = study_simulators(friction or st["friction_scaling"], st["ms_sigma_star"],
                             dt or st["dt"])  # fmt: skip
     return st, sims
@@ -140,30 +147,44 @@ def _params(base: BoschAbsParams, over: dict, adaptive: bool) -> BoschAbsParams:
     return dataclasses.replace(base, slip_guard_phase_4=False, vref_adaptive=adaptive, **over)
 
 
-def _centre(spec: str | None):
+def _space(adaptive_slip: bool) -> dict:
+    return {**SPACE, **ADAPTIVE_SLIP_SPACE} if adaptive_slip else SPACE
+
+
+def _centre(spec: str | None, adaptive_slip: bool = False):
     if spec is None:
         return None
     p = Path(spec)
     if p.suffix == ".jsonl":
         rows = [json.loads(line) for line in p.read_text().splitlines() if line.strip()]
         b = min(rows, key=lambda r: r["objective"])
-        return b["over"], b["pedal_apply_time_s"], b["vref_adaptive"]
-    a = BoschAbsParams.from_yaml(p if p.is_file() else config_path("abs", spec))
-    return {k: getattr(a, k) for k in SPACE}, None, a.vref_adaptive
+        over, ramp, ad = dict(b["over"]), b["pedal_apply_time_s"], b["vref_adaptive"]
+    else:
+        a = BoschAbsParams.from_yaml(_abs_path(spec))
+        over, ramp, ad = {k: getattr(a, k) for k in _space(adaptive_slip)}, None, a.vref_adaptive
+    if adaptive_slip and not over.get("slip_decel_ref"):
+        over["slip_decel_ref"] = float(np.mean(ADAPTIVE_SLIP_SPACE["slip_decel_ref"]))
+    return over, ramp, ad or adaptive_slip
+
+
+def _abs_path(spec: str) -> Path:
+    p = Path(spec)
+    return p if p.is_file() else config_path("abs", spec)
 
 
 def search(args) -> None:
     rng = np.random.default_rng(args.seed)
     st, sims = _setup(args.friction)
     base = BoschAbsParams.from_yaml(config_path("abs", "bosch.yaml"))
-    best = _centre(args.around)
+    space = _space(args.adaptive_slip)
+    best = _centre(args.around, args.adaptive_slip)
     best_obj = np.inf
     ramps = (0.05, 0.1, 0.15)
     t0 = time.time()
     with open(args.out, "a") as fh:
         while time.time() - t0 < 60.0 * args.minutes:
             if best is None or rng.random() < 0.5:
-                over = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in SPACE.items()}
+                over = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in space.items()}
                 ta = float(rng.choice(ramps))
                 ad = bool(rng.random() < 0.5)
             else:
@@ -171,6 +192,7 @@ def search(args) -> None:
                 ta = best[1] if best[1] is not None and rng.random() < 0.8 else float(
                     rng.choice(ramps))  # fmt: skip
                 ad = best[2] if rng.random() < 0.9 else not best[2]
+            ad = ad or args.adaptive_slip  # the deceleration-scaled slip thresholds need it
             try:
                 p = _params(base, over, ad)
             except Exception as exc:  # noqa: BLE001 - an invalid sample is skipped
@@ -207,19 +229,58 @@ def _print(tag: str, d: dict) -> None:
 
 
 def best(args) -> None:
-    rows = [json.loads(line) for line in Path(args.out).read_text().splitlines() if line.strip()]
+    rows = []
+    for out in args.out:
+        rows += [json.loads(line) for line in Path(out).read_text().splitlines() if line.strip()]
+    n_all = len(rows)
+    if args.min_margin is not None:
+        rows = [r for r in rows if min(summary(r["d"])["ss_margin"].values()) >= args.min_margin]
+        print(f"{len(rows)} of {n_all} sets with a stretched-string turn margin >= "
+              f"{args.min_margin:.1%} on every surface")  # fmt: skip
     rows.sort(key=lambda r: r["objective"])
     for r in rows[: args.n]:
         print(json.dumps({k: r[k] for k in ("over", "pedal_apply_time_s", "vref_adaptive")}))
         _print(f"objective {r['objective']:.4f}", r["d"])
+    if args.yaml and rows:
+        write_yaml(rows[0], Path(args.yaml), " ".join(Path(o).name for o in args.out))
+        print("wrote", args.yaml)
+
+
+_MS_KEYS = {"t_apply_delay", "t_hold_6", "t_pulse", "t_pause", "t_hold_2_max", "ecu_period",
+            "vref_t_sync", "vref_t_extrap", "plausibility_t_stuck", "plausibility_t_zero"}  # fmt: skip
+
+
+def write_yaml(row: dict, path: Path, source: str) -> None:
+    """The search point ``row`` as a BoschAbsParams YAML (configs/abs/bosch.yaml's keys, its
+    values where the search does not set them; 4 significant digits)."""
+    base = BoschAbsParams.from_yaml(config_path("abs", "bosch.yaml"))
+    p = _params(base, row["over"], row["vref_adaptive"])
+    lines = [
+        f"# Search point of `python -m studies.plant_calibration` ({source}), friction scaling",
+        f"# {row['friction_scaling']!r}, pedal ramp {row['pedal_apply_time_s']} s, objective "
+        f"{row['objective']:.4f}; every key not searched is configs/abs/bosch.yaml's.",
+    ]
+    for fld in dataclasses.fields(BoschAbsParams):
+        v = getattr(p, fld.name)
+        key = fld.name
+        if key in _MS_KEYS:
+            key, v = key + "_ms", 1000.0 * v
+        elif key in ("v_deactivate", "v_activate"):
+            key, v = key + "_kmh", 3.6 * v
+        elif key == "p_master_min":
+            key, v = key + "_bar", v / 1e5
+        lines.append(f"{key}: {v if isinstance(v, (bool, str)) else float(f'{v:.4g}')}"
+                     .replace("True", "true").replace("False", "false"))  # fmt: skip
+    path.write_text("\n".join(lines) + "\n")
+    BoschAbsParams.from_yaml(path)  # reads back (ConfigError otherwise); values rounded
 
 
 def ensemble(args) -> None:
     rng = np.random.default_rng(args.seed)
-    st, sims = _setup()
+    st, sims = _setup(args.friction, ramp=args.pedal_apply_time)
     scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])
-    base = BoschAbsParams.from_yaml(config_path("abs", args.abs))
-    keys = list(SPACE)
+    base = BoschAbsParams.from_yaml(_abs_path(args.abs))
+    keys = list(_space(base.slip_decel_ref > 0.0))
     sums = []
     for _ in range(args.n):
         over = {k: getattr(base, k) * float(rng.uniform(1 - args.spread, 1 + args.spread))
@@ -245,9 +306,9 @@ def ensemble(args) -> None:
 
 
 def steps(args) -> None:
-    base = BoschAbsParams.from_yaml(config_path("abs", args.abs))
+    base = BoschAbsParams.from_yaml(_abs_path(args.abs))
     for dt in (1e-3, 2e-3 / 3, 5e-4, 2.5e-4):
-        st, sims = _setup(dt=dt)
+        st, sims = _setup(args.friction, dt, args.pedal_apply_time)
         scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])
         _print(f"dt = {dt * 1e3:.3g} ms", distances(base, sims, scens))
 
@@ -262,9 +323,12 @@ def main(argv=None) -> int:
     a.add_argument("--friction", type=friction_scaling_arg, default=None)
     a.add_argument("--around", default=None, help="a search's OUT.jsonl or an ABS YAML")
     a.add_argument("--w-find", type=float, default=2.0)
+    a.add_argument("--adaptive-slip", action="store_true")
     b = sub.add_parser("best")
-    b.add_argument("out")
+    b.add_argument("out", nargs="+")
     b.add_argument("--n", type=int, default=1)
+    b.add_argument("--min-margin", type=float, default=None, help="e.g. 0.08")
+    b.add_argument("--yaml", default=None, help="write the first set as an ABS YAML")
     e = sub.add_parser("ensemble")
     e.add_argument("--n", type=int, default=40)
     e.add_argument("--seed", type=int, default=5)
@@ -272,6 +336,9 @@ def main(argv=None) -> int:
     e.add_argument("--abs", default="bosch.yaml")
     s = sub.add_parser("steps")
     s.add_argument("--abs", default="bosch.yaml")
+    for sp in (e, s):
+        sp.add_argument("--friction", type=friction_scaling_arg, default=None)
+        sp.add_argument("--pedal-apply-time", type=float, default=None, metavar="S")
     args = ap.parse_args(argv)
     {"search": search, "best": best, "ensemble": ensemble, "steps": steps}[args.cmd](args)
     return 0
