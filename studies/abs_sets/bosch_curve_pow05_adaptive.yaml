@@ -1,0 +1,33 @@
+# Search point of `python -m studies.plant_calibration` (curve05_adaptive_seed21.jsonl), friction scaling
+# 'curve^0.5', pedal ramp 0.15 s, objective 0.9154; every key not searched is configs/abs/bosch.yaml's.
+decel_a: 101.7
+accel_a: 46.95
+accel_A: 80.59
+lambda_1: 0.1061
+vref_decel: 5.886
+t_apply_delay_ms: 102.3
+t_hold_6_ms: 14.22
+t_pulse_ms: 5.357
+t_pause_ms: 91.87
+ecu_period_ms: 2.0
+filter_cutoff: 15.0
+r_nominal: 0.334
+vref_max_decel: 11.77
+vref_max_accel: 4.905
+v_deactivate_kmh: 7.0
+v_activate_kmh: 8.0
+p_master_min_bar: 2.0
+t_hold_2_max_ms: 100.0
+slip_guard: 0.6515
+slip_guard_phase_4: false
+vref_adaptive: true
+vref_margin: 3.914
+vref_t_sync_ms: 50.0
+vref_t_extrap_ms: 300.0
+slip_decel_ref: 7.198
+plausibility_accel: 10000.0
+plausibility_t_stuck_ms: 100.0
+plausibility_dv_stuck: 0.5
+plausibility_t_zero_ms: 1000.0
+plausibility_v_min: 3.0
+sensor_fallback: channel

@@ -1,0 +1,33 @@
+# Search point of `python -m studies.plant_calibration` (curve05_seed1.jsonl curve05_seed4.jsonl), friction scaling
+# 'curve^0.5', pedal ramp 0.05 s, objective 0.5285; every key not searched is configs/abs/bosch.yaml's.
+decel_a: 212.1
+accel_a: 12.23
+accel_A: 116.6
+lambda_1: 0.03512
+vref_decel: 5.886
+t_apply_delay_ms: 41.28
+t_hold_6_ms: 44.36
+t_pulse_ms: 3.617
+t_pause_ms: 22.01
+ecu_period_ms: 2.0
+filter_cutoff: 15.0
+r_nominal: 0.334
+vref_max_decel: 11.77
+vref_max_accel: 4.905
+v_deactivate_kmh: 7.0
+v_activate_kmh: 8.0
+p_master_min_bar: 2.0
+t_hold_2_max_ms: 100.0
+slip_guard: 0.1462
+slip_guard_phase_4: false
+vref_adaptive: false
+vref_margin: 0.7977
+vref_t_sync_ms: 50.0
+vref_t_extrap_ms: 300.0
+slip_decel_ref: 0.0
+plausibility_accel: 10000.0
+plausibility_t_stuck_ms: 100.0
+plausibility_dv_stuck: 0.5
+plausibility_t_zero_ms: 1000.0
+plausibility_v_min: 3.0
+sensor_fallback: channel
