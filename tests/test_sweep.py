@@ -328,12 +328,20 @@ def test_interrupted_sweep_resumes_from_its_checkpoint(tmp_path):
         text=True,
         start_new_session=True,
     )
+
+    def reported():
+        # the checkpoint on disk *and* its result processed by the driver (a row in the trial's
+        # progress.csv): only then does the experiment state that Ctrl-C saves hold the
+        # checkpoint (on a loaded machine the directory appears well before that)
+        rows = [f.read_text().count("\n") for f in exp.glob("*_seed7/progress.csv")]
+        return list(exp.glob("*_seed7/checkpoint_000000")) and rows and rows[0] >= 2
+
     try:
         deadline = time.time() + 300
-        while time.time() < deadline and not list(exp.glob("*_seed7/checkpoint_000000")):
+        while time.time() < deadline and not reported():
             assert p.poll() is None, p.stdout.read()[-3000:]
             time.sleep(0.2)
-        assert list(exp.glob("*_seed7/checkpoint_000000")), "no checkpoint reported"
+        assert reported(), "no checkpoint reported"
         os.kill(p.pid, signal.SIGINT)  # Ctrl-C: Tune saves the experiment state and stops
         p.wait(timeout=120)
     finally:
