@@ -246,33 +246,28 @@ def best(args) -> None:
         print("wrote", args.yaml)
 
 
-_MS_KEYS = {"t_apply_delay", "t_hold_6", "t_pulse", "t_pause", "t_hold_2_max", "ecu_period",
-            "vref_t_sync", "vref_t_extrap", "plausibility_t_stuck", "plausibility_t_zero"}  # fmt: skip
-
-
 def write_yaml(row: dict, path: Path, source: str) -> None:
-    """The search point ``row`` as a BoschAbsParams YAML (configs/abs/bosch.yaml's keys, its
-    values where the search does not set them; 4 significant digits)."""
+    """The search point ``row`` as a BoschAbsParams YAML: SI values under the field names (the
+    loader takes them without a unit suffix), the searched values rounded to 4 significant
+    digits, every other value configs/abs/bosch.yaml's exactly."""
     base = BoschAbsParams.from_yaml(config_path("abs", "bosch.yaml"))
     p = _params(base, row["over"], row["vref_adaptive"])
     lines = [
         f"# Search point of `python -m studies.plant_calibration` ({source}), friction scaling",
         f"# {row['friction_scaling']!r}, pedal ramp {row['pedal_apply_time_s']} s, objective "
-        f"{row['objective']:.4f}; every key not searched is configs/abs/bosch.yaml's.",
+        f"{row['objective']:.4f}; SI units; every key not searched is configs/abs/bosch.yaml's.",
     ]
     for fld in dataclasses.fields(BoschAbsParams):
         v = getattr(p, fld.name)
-        key = fld.name
-        if key in _MS_KEYS:
-            key, v = key + "_ms", 1000.0 * v
-        elif key in ("v_deactivate", "v_activate"):
-            key, v = key + "_kmh", 3.6 * v
-        elif key == "p_master_min":
-            key, v = key + "_bar", v / 1e5
-        lines.append(f"{key}: {v if isinstance(v, (bool, str)) else float(f'{v:.4g}')}"
-                     .replace("True", "true").replace("False", "false"))  # fmt: skip
+        if isinstance(v, bool):
+            text = "true" if v else "false"
+        elif isinstance(v, str):
+            text = v
+        else:
+            text = repr(float(f"{v:.4g}") if fld.name in row["over"] else float(v))
+        lines.append(f"{fld.name}: {text}")
     path.write_text("\n".join(lines) + "\n")
-    BoschAbsParams.from_yaml(path)  # reads back (ConfigError otherwise); values rounded
+    BoschAbsParams.from_yaml(path)  # reads back (ConfigError otherwise)
 
 
 def ensemble(args) -> None:
