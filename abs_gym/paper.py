@@ -3,9 +3,10 @@
 Command line::
 
     python -m abs_gym.paper [--out DIR] [--quick] [--no-figures] [--profile default|v1|v0]
-                            [--friction-scaling peak|curve|curve_file_sigma] [--turn-hand-wheel DEG]
+                            [--friction-scaling peak|curve|curve_file_sigma|curve^K]
+                            [--turn-hand-wheel DEG] [--pedal-apply-time SECONDS]
                             [--ms-sigma-star explicit|implicit|kinematic] [--abs-config YAML]
-                            [--dt SECONDS]
+                            [--dt SECONDS] [--cm-damping SECONDS]
 
 For each tyre model (stretched string, modified string, contact mass) x surface (dry, wet,
 snow) it runs, with the default car, tyre, brakes and the Bosch ABS of
