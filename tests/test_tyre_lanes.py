@@ -49,7 +49,7 @@ def _state(model, rng):
 
 @pytest.mark.parametrize("model", [0, 1, 2])
 @pytest.mark.parametrize("which", ["sample", "mf61"])
-@pytest.mark.parametrize("scaling", ["peak", "curve", "curve_file_sigma"])
+@pytest.mark.parametrize("scaling", ["peak", "curve", "curve_file_sigma", "curve^0.5", "curve^0.3"])
 def test_tyre_step4_equals_scalar(request, model, which, scaling):
     tp = request.getfixturevalue(which)
     p = packed_for_scaling(tp.pack(), scaling)
@@ -67,8 +67,9 @@ def test_tyre_step4_equals_scalar(request, model, which, scaling):
             fz = rng.uniform(10.0, 12000.0)
             mux, muy = rng.uniform(0.1, 1.2, 2)
             s = _state(model, rng)
-            for k, v in enumerate((uw, vw, vsx, fz, mux, muy)):
+            for k, v in enumerate((uw, vw, vsx, fz)):
                 ws[4 * k + i] = v
+            tl.set_friction(ws, i, mux, muy)
             ws[tl.W_S + 4 * np.arange(6) + i] = s
             f = tr.tyre_step_slips(model, s, uw, vw, vsx, fz, 0.0, mux, muy, p, q, dt)
             want.append((s.copy(), np.array(f)))
@@ -89,8 +90,25 @@ def test_cover(sample):
     p2 = p.copy()
     from abs_gym.physics import tyre_layout as L
 
-    p2[L.I_SURF_KEXP] = 0.5
-    assert not tl.lanes_cover(0, p2, q)
+    p2[L.I_SURF_KEXP] = 0.5  # "curve^0.5": the factors mu^0.5 come in per wheel (set_friction)
+    assert tl.lanes_cover(0, p2, q) and tl.lanes_cover(1, p2, q) and tl.lanes_cover(2, p2, q)
+
+
+def test_set_friction_writes_the_scalar_kernels_factors(sample):
+    """The lanes' slip-stiffness factors are the scalar kernel's (magic_formula.surface_factor):
+    1 for "peak", mu for "curve", mu^K for "curve^K"."""
+    from abs_gym.physics import tyre_layout as L
+
+    for kexp, want in ((0.0, lambda m: 1.0), (1.0, lambda m: m), (0.5, np.sqrt),
+                       (0.3, lambda m: m**0.3)):  # fmt: skip
+        p = sample.pack().copy()
+        p[L.I_SURF_KEXP] = kexp
+        ws = tl.work_array(p)
+        for i, (mx, my) in enumerate(((0.7, 0.75), (0.41, 0.45), (0.2, 0.22), (1.0, 1.0))):
+            tl.set_friction(ws, i, mx, my)
+            assert ws[tl.W_MUX + i] == mx and ws[tl.W_MUY + i] == my
+            np.testing.assert_allclose(ws[tl.W_KSX + i], want(mx), rtol=1e-15)
+            np.testing.assert_allclose(ws[tl.W_KSY + i], want(my), rtol=1e-15)
 
 
 @pytest.mark.parametrize("name", ["ss_step4", "ms_step4", "cm_step4"])
@@ -109,6 +127,7 @@ def test_the_lane_loop_is_vectorised(sample, name):
     ws[0:4] = 20.0
     ws[12:16] = 3000.0
     ws[16:24] = 1.0
+    ws[tl.W_KSX : tl.W_KSY + 4] = 1.0
     extra = {
         "ss_step4": (),
         "ms_step4": (0.05,),

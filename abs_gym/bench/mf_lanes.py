@@ -85,8 +85,7 @@ def _step_lanes(n, p, q, dt, out):
             ws[TL.W_VW + i] = vw
             ws[TL.W_VSX + i] = vsx
             ws[TL.W_FZ + i] = fz
-            ws[TL.W_MUX + i] = mu
-            ws[TL.W_MUY + i] = mu
+            TL.set_friction(ws, i, mu, mu)
         TL.tyre_step4(0, ws, q, dt)
         for i in range(4):
             out[k, i, 0] = ws[TL.W_FX + i]

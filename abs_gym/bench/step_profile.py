@@ -80,6 +80,15 @@ try:  # the step with a caller's work array and the four-tyre lanes (issue 14)
     )
 
     HAS_LANES = True
+    try:  # the slip-stiffness factors beside the friction multipliers (curve^K in the lanes)
+        from abs_gym.physics.tyre_lanes import set_friction
+    except ImportError:  # pragma: no cover - trees with lanes for exponents 0 and 1 only
+
+        @njit(cache=False)
+        def set_friction(ws, i, mu_x, mu_y):
+            ws[W_MUX + i] = mu_x
+            ws[W_MUY + i] = mu_y
+
 except ImportError:  # pragma: no cover - baseline trees: step_one, scalar tyre_step
     HAS_LANES = False
 
@@ -204,8 +213,7 @@ if HAS_LANES:
                     ws[W_VW + i] = vw
                     ws[W_VSX + i] = vsx
                     ws[W_FZ + i] = fz
-                    ws[W_MUX + i] = rs[S.RS_MUX + i]
-                    ws[W_MUY + i] = rs[S.RS_MUY + i]
+                    set_friction(ws, i, rs[S.RS_MUX + i], rs[S.RS_MUY + i])
                     if not lane_wheel(fz, uw, q[Q_V_LOW]):
                         lanes = False
                 if lanes:

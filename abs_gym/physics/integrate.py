@@ -171,6 +171,7 @@ from abs_gym.physics.tyre_lanes import (
     W_VW,
     lane_wheel,
     lanes_cover,
+    set_friction,
     tyre_step4,
     work_array,
 )
@@ -543,8 +544,7 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
         ws[W_VW + i] = side * vw
         ws[W_VSX + i] = vsx
         ws[W_FZ + i] = fz
-        ws[W_MUX + i] = mux
-        ws[W_MUY + i] = muy
+        set_friction(ws, i, mux, muy)
         ws[W_RE + i] = re
         ws[W_TD + i] = t_drive
         ws[W_TF + i] = t_fric

@@ -431,6 +431,19 @@ class MfLoad(NamedTuple):
 
 
 @njit(cache=True, inline="always")
+def surface_factor(kexp, mu):
+    """The friction scaling's factor on the slip stiffnesses (and, with it, the relaxation
+    lengths): ``mu**kexp`` for the surface's friction multiplier ``mu`` (``p[I_SURF_KEXP]``:
+    0 "peak" -> 1, 1 "curve" -> mu, else "curve^K"; abs_gym.params.surface). The one place it is
+    computed, for the scalar kernels and the lanes' inputs (``tyre_lanes.set_friction``)."""
+    if kexp == 0.0:
+        return 1.0
+    if kexp == 1.0:
+        return mu
+    return mu**kexp
+
+
+@njit(cache=True, inline="always")
 def mf_load_terms(p, fz, gamma, mu_x, mu_y):
     """:class:`MfLoad` at load ``fz``, camber ``gamma`` and friction scalings ``mu_x, mu_y``."""
     ok = fz > 0.0
@@ -445,16 +458,8 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
     lmuy = p[I_LMUY] * mu_y
     # friction scaling beyond the peak factor (abs_gym.params.surface): the slip stiffnesses
     # scale with mu^kexp (0 "peak": D only; 1 "curve": the whole force-slip curve scales with mu)
-    kexp = p[I_SURF_KEXP]
-    if kexp == 0.0:
-        ksx = 1.0
-        ksy = 1.0
-    elif kexp == 1.0:
-        ksx = mu_x
-        ksy = mu_y
-    else:
-        ksx = mu_x**kexp
-        ksy = mu_y**kexp
+    ksx = surface_factor(p[I_SURF_KEXP], mu_x)
+    ksy = surface_factor(p[I_SURF_KEXP], mu_y)
     dpi = p[I_DPI]
     g2 = gamma * gamma if mf61 else 0.0
     # Fx0

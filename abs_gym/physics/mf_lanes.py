@@ -11,8 +11,11 @@ Same equations and the same order of operations as :func:`abs_gym.physics.magic_
   loop invariant and both variants of a term are computed and one is selected;
 * the limit checks as selects (min/max), the guarded denominators (``_safe``, ``_nz``) likewise.
 
-Not covered (callers use the scalar kernels then; :func:`lanes_supported`): friction scaling
-exponents other than 0 ("peak") and 1 ("curve", the default), since mu^kexp needs a ``pow``.
+Friction scaling: :func:`load_lane` takes the factors mu^kexp on the slip stiffnesses from its
+caller (the vehicle step computes them per wheel outside the lane loop, ``tyre_lanes.set_friction``,
+so every exponent is covered there); :func:`mf_forces_lanes` selects them itself and covers the
+exponents 0 ("peak") and 1 ("curve", the default) only (:func:`lanes_supported`), since mu^kexp
+needs a ``pow``.
 The results differ from :func:`mf_forces` by round-off only (tests/test_mf_lanes.py: 1e-9
 relative, in practice ~1e-15).
 """
@@ -259,9 +262,11 @@ class LaneLoad(NamedTuple):
 
 
 @njit(**LANE_INLINE)
-def load_lane(p, fz_in, gamma, mu_x, mu_y):
+def load_lane(p, fz_in, gamma, mu_x, mu_y, ksx, ksy):
     """:class:`LaneLoad` of one lane: ``mf_load_terms`` and the load terms of ``_mz`` as
-    straight-line code (module docstring)."""
+    straight-line code (module docstring). ``ksx``, ``ksy``: the friction scaling's factors on
+    the slip stiffnesses, ``magic_formula.surface_factor(p[I_SURF_KEXP], mu)``, computed by the
+    caller (a ``pow`` for "curve^K" would keep the loop scalar)."""
     mf61 = p[PO + L.I_FORMAT] > 0.5
     ok = fz_in > 0.0
     fz = fz_in if ok else 1.0
@@ -276,9 +281,6 @@ def load_lane(p, fz_in, gamma, mu_x, mu_y):
     dfz = (fz - fz0p) / fz0p
     lmux = p[PO + L.I_LMUX] * mu_x
     lmuy = p[PO + L.I_LMUY] * mu_y
-    kexp = p[PO + L.I_SURF_KEXP]  # 0 or 1 (lanes_supported)
-    ksx = mu_x if kexp == 1.0 else 1.0
-    ksy = mu_y if kexp == 1.0 else 1.0
     dpi = p[PO + L.I_DPI]
     g2 = gamma * gamma if mf61 else 0.0
     # Fx0
@@ -528,8 +530,12 @@ def fx_fy_jac_lane(p, ld, kappa, alpha):
 @njit(**LANE_INLINE)
 def mf_lane(p, fz_in, kappa, alpha, gamma, mu_x, mu_y):
     """(fx, fy, mz) of ``mf_forces(p, fz_in, kappa, alpha, gamma, mu_x, mu_y)`` for one lane
-    (straight-line code; see the module docstring)."""
-    return forces_lane(p, load_lane(p, fz_in, gamma, mu_x, mu_y), kappa, alpha)
+    (straight-line code; see the module docstring). Friction scaling exponent 0 or 1 only
+    (``lanes_supported``): the factor on the slip stiffnesses is a select here."""
+    kexp = p[PO + L.I_SURF_KEXP]
+    ksx = mu_x if kexp == 1.0 else 1.0
+    ksy = mu_y if kexp == 1.0 else 1.0
+    return forces_lane(p, load_lane(p, fz_in, gamma, mu_x, mu_y, ksx, ksy), kappa, alpha)
 
 
 @njit(cache=True)

@@ -9,9 +9,10 @@ them across the tyres (issue 14; docs/performance.md).
   the equations and order of :mod:`abs_gym.physics.transient`, with the load-dependent Magic
   Formula terms once per tyre and step (:func:`abs_gym.physics.mf_lanes.load_lane`) and the
   polynomial transcendentals of :mod:`abs_gym.physics.fastmath`. Rolling, loaded wheels only
-  (fz > 0, |U_w| >= v_low: no low-speed damper or offset fade), camber 0, friction scaling
-  "peak" / "curve" / "curve_file_sigma" (:func:`lanes_cover`); the caller runs the scalar
-  ``tyre_step_slips`` otherwise.
+  (fz > 0, |U_w| >= v_low: no low-speed damper or offset fade), camber 0, every friction
+  scaling ("peak", "curve", "curve_file_sigma", "curve^K": the factors mu^K per wheel come in
+  with the friction multipliers, :func:`set_friction`), for the modified string sigma* at the
+  kinematic slip (:func:`lanes_cover`); the caller runs the scalar ``tyre_step_slips`` otherwise.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from numba.extending import intrinsic
 
 from abs_gym.physics import tyre_layout as L
 from abs_gym.physics.fastmath import LANE_INLINE, atan_f, exp_f
+from abs_gym.physics.magic_formula import surface_factor
 from abs_gym.physics.mf_lanes import (
     FASTMATH,
     PO,
@@ -82,7 +84,9 @@ W_FY = 52
 W_MZ = 56
 W_KT = 60  # transient slips out (kappa', alpha' [rad])
 W_AT = 64
-W_LANES = 68  # end of the lane blocks; step_ws keeps its per-wheel values after them
+W_KSX = 68  # the friction scaling's factors mu^kexp on the slip stiffnesses (set_friction)
+W_KSY = 72
+W_LANES = 76  # end of the lane blocks; step_ws keeps its per-wheel values after them
 W_P = PO  # a copy of the packed tyre p (work_array): read from ws, LLVM proves that the lane
 # stores do not alias it and hoists the reads out of the lane loop (with p as an array of its
 # own it cannot, and the loop's run-time alias checks explode the compile time)
@@ -152,11 +156,6 @@ def _lengths_lane(p, fz, ksx, ksy):
 
 
 @njit(**LANE_INLINE)
-def _ks(p, mu):
-    return mu if p[PO + L.I_SURF_KEXP] == 1.0 else 1.0
-
-
-@njit(**LANE_INLINE)
 def _strings4(ws, p, dt, modified, eps):
     """Stretched string (``modified`` False) or modified string with sigma* at the kinematic
     slip: transient._step_strings for the four lanes (w = 0)."""
@@ -170,8 +169,10 @@ def _strings4(ws, p, dt, modified, eps):
         u1 = ws[W_S + i]
         v1 = ws[W_S + NL + i]
         auw = abs(uw)
-        ld = load_lane(p, fz, 0.0, mux, muy)
-        sk, sa = _lengths_lane(p, fz, _ks(p, mux), _ks(p, muy))
+        ksx = ws[W_KSX + i]
+        ksy = ws[W_KSY + i]
+        ld = load_lane(p, fz, 0.0, mux, muy, ksx, ksy)
+        sk, sa = _lengths_lane(p, fz, ksx, ksy)
         if modified:
             # sigma* of eqs (17), (14) at the kinematic slip (transient._kinematic_lengths)
             ck = abs(ld.kxk * ld.sc)
@@ -221,7 +222,9 @@ def _contact_mass4(ws, p, dt, m, kx0, ky0, cx0, cy0, sc0, qra1, qra2, k_load, c_
         mux = ws[W_MUX + i]
         muy = ws[W_MUY + i]
         auw = abs(uw)
-        ld = load_lane(p, fz, 0.0, mux, muy)
+        ksx = ws[W_KSX + i]
+        ksy = ws[W_KSY + i]
+        ld = load_lane(p, fz, 0.0, mux, muy, ksx, ksy)
         # sigma_c: q's, or the half contact length a(Fz) (transient._sigma_c)
         xr = fz / cz / r0
         a = r0 * (qra2 * xr + qra1 * math.sqrt(xr))
@@ -238,8 +241,6 @@ def _contact_mass4(ws, p, dt, m, kx0, ky0, cx0, cy0, sc0, qra1, qra2, k_load, c_
         ky = ky0 * ry if k_load else ky0
         cx = cx0 * rx if (k_load and c_load) else cx0
         cy = cy0 * ry if (k_load and c_load) else cy0
-        ksx = _ks(p, mux)
-        ksy = _ks(p, muy)
         kx = kx * ksx if file_sigma else kx
         cx = cx * ksx if file_sigma else cx
         ky = ky * ksy if file_sigma else ky
@@ -334,14 +335,24 @@ def lane_wheel(fz, uw, v_low):
 
 
 @njit(cache=True)
+def set_friction(ws, i, mu_x, mu_y):
+    """Write lane ``i``'s friction multipliers ``mu_x``, ``mu_y`` and the friction scaling's
+    factors on its slip stiffnesses, ``surface_factor(kexp, mu)`` (1 / mu / mu^K for "peak" /
+    "curve" / "curve^K"; the exponent from the tyre copy in ``ws``), into the work array: the
+    ``pow`` of "curve^K" stays out of the lane loop."""
+    kexp = ws[W_P + L.I_SURF_KEXP]
+    ws[W_MUX + i] = mu_x
+    ws[W_MUY + i] = mu_y
+    ws[W_KSX + i] = surface_factor(kexp, mu_x)
+    ws[W_KSY + i] = surface_factor(kexp, mu_y)
+
+
+@njit(cache=True)
 def lanes_cover(model, p, q):
-    """Whether the lane step covers this tyre and model for rolling, loaded wheels: friction
-    scaling "peak" or "curve" (``lanes_supported``), and for the modified string sigma* at the
-    kinematic slip (``sigma_star="kinematic"``, the default); the other variants run the scalar
-    ``tyre_step``."""
-    kexp = p[L.I_SURF_KEXP]
-    if not (kexp == 0.0 or kexp == 1.0):
-        return False
+    """Whether the lane step covers this model for rolling, loaded wheels: every tyre file and
+    friction scaling; for the modified string sigma* at the kinematic slip
+    (``sigma_star="kinematic"``, the default) only, the explicit and implicit closures run the
+    scalar ``tyre_step``."""
     if model == 1:
         return q[Q_SIGMA_STAR] > 1.5
     return model == 0 or model == 2
@@ -399,7 +410,8 @@ def cm_step4(ws, dt, m, kx0, ky0, cx0, cy0, sc0, qra1, qra2, k_load, c_load):
 @njit(cache=True)
 def tyre_step4(model, ws, q, dt):
     """``tyre_step_slips`` of the four wheels of ``ws`` (``work_array(p)``, blocks ``W_*``) as
-    lanes: inputs U_w, V_w (the file's side), V_sx, F_z, mu_x, mu_y and the states ``W_S..``;
+    lanes: inputs U_w, V_w (the file's side), V_sx, F_z, mu_x, mu_y with their slip-stiffness
+    factors (:func:`set_friction`) and the states ``W_S..``;
     writes the new states, the rim forces and the transient slips. Only for rolling, loaded
     wheels (every fz > 0, |U_w| >= v_low and > 0: no low-speed damper or offset fade) and
     ``lanes_cover``; the caller checks (integrate.step_ws) and runs the scalar
