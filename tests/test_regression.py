@@ -18,7 +18,9 @@ in the same commit and says why. The contact mass's carcass damping default went
 0.0045 s (env -v2, 2026-12-24): the ac49223 references stay the guard of the kernels and are run
 on the -v1 plant (``PLANT_V1``, damping 0.002 s; the string models do not have that damper, so
 their cells run the defaults), and ``REFERENCE_V2_CM`` holds the contact mass's cells under the
-new default (recorded with the kernels of 42f4a74).
+new default (recorded with the kernels of 42f4a74). ``REFERENCE_CURVE_POW05`` holds the
+"curve^0.5" reading's open-loop wet and snow cells as the scalar tyre step gave them (1b4799a),
+before that reading moved into the SIMD lanes.
 """
 
 from __future__ import annotations
@@ -86,3 +88,33 @@ def test_open_loop_contact_mass_cell_of_the_default_plant(cell):
     assert m["peak_wheel_force_N"] == pytest.approx(f_ref, rel=TOL)
     d1, f1 = REFERENCE[(scen, "contact_mass", surf)]
     assert abs(d_ref / d1 - 1.0) < 1e-4 and 0.0 < f1 - f_ref < 5e-3 * f1
+
+
+# (scenario, tyre model, surface): friction scaling "curve^0.5", package defaults otherwise, at
+# 1b4799a, where exponents other than 0 and 1 ran the scalar tyre step; since 97bb4b5 they run in
+# the SIMD lanes (tyre_lanes.set_friction). Measured agreement: ~1e-15 relative.
+REFERENCE_CURVE_POW05 = {
+    ("straight", "stretched_string", "wet"): (57.42795477777116, 1507.5752321355756),
+    ("straight", "stretched_string", "snow"): (118.17970163345046, 737.5013209629491),
+    ("straight", "modified_string", "wet"): (57.504381504837966, 1497.866122495609),
+    ("straight", "modified_string", "snow"): (118.23953859125174, 736.0606259315592),
+    ("straight", "contact_mass", "wet"): (57.323973700971, 1575.02350675487),
+    ("straight", "contact_mass", "snow"): (117.8860330613793, 803.1543016314979),
+    ("turn", "stretched_string", "wet"): (57.73887560190553, 1789.0016569555148),
+    ("turn", "stretched_string", "snow"): (116.44187717030715, 784.8306274937707),
+    ("turn", "modified_string", "wet"): (57.81067201630702, 1777.371201341285),
+    ("turn", "modified_string", "snow"): (116.51580797868374, 780.6847150150369),
+    ("turn", "contact_mass", "wet"): (57.63507416831162, 1850.797374485739),
+    ("turn", "contact_mass", "snow"): (116.3071403919554, 857.1043535698369),
+}
+
+
+@pytest.mark.parametrize("cell", sorted(REFERENCE_CURVE_POW05), ids=lambda c: "-".join(c))
+def test_open_loop_curve_pow_cell_unchanged(cell):
+    """The "curve^K" reading in the lanes gives the scalar step's results (a wrong slip-stiffness
+    factor, e.g. mu instead of mu^0.5, moves these stops by ~8 %)."""
+    scen, model, surf = cell
+    d_ref, f_ref = REFERENCE_CURVE_POW05[cell]
+    m = simulate(scen, model, surf, friction_scaling="curve^0.5").metrics
+    assert m["braking_distance_m"] == pytest.approx(d_ref, rel=TOL)
+    assert m["peak_wheel_force_N"] == pytest.approx(f_ref, rel=TOL)
