@@ -43,7 +43,8 @@ and the surface can change per episode:
   file's on every surface (the three models share one tyre, as under ``"curve"``); the slip of
   the force peak falls about as mu_x^(1 - K). ``"curve^1"`` is ``"curve"``, ``"curve^0"`` is ``"peak"``.
   The vehicle step computes mu_x^K per wheel outside its lane kernels
-  (``tyre_lanes.set_friction``), so it runs as fast as ``"curve"`` (within ~8 %).
+  (``tyre_lanes.set_friction``), so it stays in the SIMD tyre lanes: 8-12 % slower than
+  ``"curve"`` (the ``pow`` per wheel and step).
 
 Measured mu-slip curves lie between "peak" and "curve": Burckhardt's (``../shared/refdata/abs``)
 peak slips are 0.17 dry asphalt, 0.13 wet asphalt, 0.06 snow (mu 1.17/0.80/0.19).

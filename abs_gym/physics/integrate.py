@@ -82,6 +82,7 @@ from abs_gym.physics.magic_formula import (
     mf_effective_radius,
     mf_unloaded_radius,
     mf_vertical_stiffness,
+    surface_factor,
 )
 from abs_gym.physics.road import MU_STRIDE, R_KIND, R_MU, R_PROF_N, road_height, road_region
 from abs_gym.physics.sensors import (
@@ -159,6 +160,8 @@ from abs_gym.physics.tyre_lanes import (
     W_FX,
     W_FY,
     W_FZ,
+    W_KSX,
+    W_KSY,
     W_KT,
     W_LANES,
     W_MUX,
@@ -171,11 +174,17 @@ from abs_gym.physics.tyre_lanes import (
     W_VW,
     lane_wheel,
     lanes_cover,
-    set_friction,
     tyre_step4,
     work_array,
 )
-from abs_gym.physics.tyre_layout import I_BREFF, I_DREFF, I_FNOMIN, I_FREFF, I_UNLOADED_RADIUS
+from abs_gym.physics.tyre_layout import (
+    I_BREFF,
+    I_DREFF,
+    I_FNOMIN,
+    I_FREFF,
+    I_SURF_KEXP,
+    I_UNLOADED_RADIUS,
+)
 
 if ABS_N_STATE > ABS_SLOTS:  # pragma: no cover - layout guard
     raise ImportError(
@@ -476,6 +485,7 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
         cps = math.cos(x[S_PSI])
         sps = math.sin(x[S_PSI])
     v_low = q[Q_V_LOW]
+    kexp = p[I_SURF_KEXP]  # the friction scaling's exponent: lanes' slip-stiffness factors
     lanes = lanes_cover(model, p, q)
     for i in range(4):
         base = PV_CORNER + i * PV_CORNER_STRIDE
@@ -544,7 +554,14 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
         ws[W_VW + i] = side * vw
         ws[W_VSX + i] = vsx
         ws[W_FZ + i] = fz
-        set_friction(ws, i, mux, muy)
+        ws[W_MUX + i] = mux
+        ws[W_MUY + i] = muy
+        if kexp == 1.0:  # tyre_lanes.set_friction, with the exponent read once per step
+            ws[W_KSX + i] = mux
+            ws[W_KSY + i] = muy
+        else:
+            ws[W_KSX + i] = surface_factor(kexp, mux)
+            ws[W_KSY + i] = surface_factor(kexp, muy)
         ws[W_RE + i] = re
         ws[W_TD + i] = t_drive
         ws[W_TF + i] = t_fric

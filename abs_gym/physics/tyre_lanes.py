@@ -339,7 +339,8 @@ def set_friction(ws, i, mu_x, mu_y):
     """Write lane ``i``'s friction multipliers ``mu_x``, ``mu_y`` and the friction scaling's
     factors on its slip stiffnesses, ``surface_factor(kexp, mu)`` (1 / mu / mu^K for "peak" /
     "curve" / "curve^K"; the exponent from the tyre copy in ``ws``), into the work array: the
-    ``pow`` of "curve^K" stays out of the lane loop."""
+    ``pow`` of "curve^K" stays out of the lane loop. ``integrate.step_ws`` writes the same
+    inline, with the exponent read once per step (as a call per wheel the step was ~3 % slower)."""
     kexp = ws[W_P + L.I_SURF_KEXP]
     ws[W_MUX + i] = mu_x
     ws[W_MUY + i] = mu_y
