@@ -48,12 +48,12 @@ _AMU = 10.0
 _FZ_CAP = 10.0
 _TWO_OVER_PI = 2.0 / math.pi
 _N_PACKED = L.N_PACKED
-PO = 128
-"""Offset of the packed tyre in the ``p`` of the lane functions: they read ``p[PO + I_*]``, so
-that the vehicle step's work array (``tyre_lanes.work_array``), which holds the tyre at ``PO``
-after its lane blocks, serves as ``p`` itself: one array, constant offsets, which LLVM proves
-independent of the lane stores (no run-time alias checks, the tyre reads hoisted out of the
-loop). :func:`packed_tuple` pads the tuple accordingly."""
+PO = 0
+"""Offset of the packed tyre in the ``p`` of the lane functions (they read ``p[PO + I_*]``):
+``p`` is the packed tyre itself, as a tuple (:func:`packed_tuple`; in the vehicle step the
+tyre part of the work array loaded as one, ``tyre_lanes._as_tuple``). It was 128 up to
+2026-12-24: the whole work array, lane blocks included, was the tuple, 317 values instead of
+189, and the lane kernels took ~1.5x as long to compile."""
 _N_TUPLE = PO + _N_PACKED
 
 FASTMATH = {"contract", "arcp", "nsz"}

@@ -87,9 +87,10 @@ W_AT = 64
 W_KSX = 68  # the friction scaling's factors mu^kexp on the slip stiffnesses (set_friction)
 W_KSY = 72
 W_LANES = 76  # end of the lane blocks; step_ws keeps its per-wheel values after them
-W_P = PO  # a copy of the packed tyre p (work_array): read from ws, LLVM proves that the lane
-# stores do not alias it and hoists the reads out of the lane loop (with p as an array of its
-# own it cannot, and the loop's run-time alias checks explode the compile time)
+W_P = 128  # a copy of the packed tyre p (work_array), after the lane blocks; the lane kernels
+# read it as a tuple (_as_tuple: values, which LLVM knows the lane stores cannot change, so it
+# hoists them out of the lane loop; with p as an array of its own it cannot, and the loop's
+# run-time alias checks explode the compile time)
 W_N = W_P + L.N_PACKED
 
 KIN_SLIP_MAX = 1.5  # as transient.KIN_SLIP_MAX
@@ -374,17 +375,18 @@ def work_array(p):
 
 @intrinsic
 def _as_tuple(typingctx, arr):
-    """The first ``W_N`` values of the float64 array ``arr`` (a work array) as a tuple, by one
-    aggregate load (``to_fixed_tuple`` builds it element by element, ~10 us for this size).
+    """The packed tyre of the work array ``arr`` (its ``N_PACKED`` values from ``W_P``) as a
+    tuple, by one aggregate load (``to_fixed_tuple`` builds it element by element, ~10 us).
     The lane helpers read the tyre from it: values, not loads that might alias the lane
     stores (with an array LLVM needs run-time alias checks and does not vectorise)."""
     if not (isinstance(arr, types.Array) and arr.dtype == types.float64 and arr.ndim == 1):
         return None
-    tup = types.UniTuple(types.float64, W_N)
+    tup = types.UniTuple(types.float64, _N_PACKED)
 
     def codegen(context, builder, signature, args):
         ary = context.make_array(signature.args[0])(context, builder, args[0])
-        ptr = builder.bitcast(ary.data, ir.ArrayType(ir.DoubleType(), W_N).as_pointer())
+        first = builder.gep(ary.data, [ir.Constant(ir.IntType(64), W_P)])
+        ptr = builder.bitcast(first, ir.ArrayType(ir.DoubleType(), _N_PACKED).as_pointer())
         return builder.load(ptr)
 
     return tup(arr), codegen
