@@ -330,7 +330,11 @@ def _pass2(A, pv, p, qb, dt):
 
 @njit(**{**_KW, "forceinline": True})
 def _string_lane(pt, uw, vsy, vsx, fz, mux, muy, ksx, ksy, u1, v1, dt, modified, eps):
-    """One tyre of ``tyre_lanes._strings4`` (the same lines): new states and rim forces."""
+    """One tyre of ``tyre_lanes._strings4`` (the same lines): new states and rim forces. A copy
+    on purpose: with the product's ``_strings4`` calling a shared per-tyre helper instead,
+    LLVM emitted 3-4 % more instructions for ``ss_step4`` / ``ms_step4`` (2026-12-24; the
+    benchmark read 0.94-1.02 against the tree before, no better), so the tuned kernel stays as
+    it is; the slow test of this study catches a copy that drifts."""
     auw = abs(uw)
     ld = load_lane(pt, fz, 0.0, mux, muy, ksx, ksy)
     sk, sa = _lengths_lane(pt, fz, ksx, ksy)
