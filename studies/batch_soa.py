@@ -147,6 +147,17 @@ def _spin(om, t_act, t_fric, iw, dt):
     return from0 if om == 0.0 else moving
 
 
+@njit(**{**_KW, "forceinline": True})
+def _attitude(A, r):
+    """sin, cos of roll and pitch of row ``r`` (written by pass 1)."""
+    return (
+        A[OR + T_SPH * C + r],
+        A[OR + T_CPH * C + r],
+        A[OR + T_STH * C + r],
+        A[OR + T_CTH * C + r],
+    )
+
+
 @njit(**_KW)
 def _programmes(A, pv, ST, SV, PT, PVV, dt):
     for r in range(C):  # scalar: programme lookup, steer geometry
@@ -193,12 +204,7 @@ def _pass1(A, pv):
         xc = pv[base + C_X]
         yc = pv[base + C_Y]
         for r in range(n):
-            sph, cph, sth, cth = (
-                A[OR + T_SPH * C + r],
-                A[OR + T_CPH * C + r],
-                A[OR + T_STH * C + r],
-                A[OR + T_CTH * C + r],
-            )
+            sph, cph, sth, cth = _attitude(A, r)
             zc = A[OX + S.S_Z * C + r] - xc * sth + yc * cth * sph
             vxc = A[OX + S.S_U * C + r] - A[OX + S.S_R * C + r] * yc
             vyc = A[OX + S.S_V * C + r] + A[OX + S.S_R * C + r] * xc
@@ -242,12 +248,7 @@ def _corner2(A, pv, qb, dt, i, j, kc, ksn, iw, fr, kt, ct, fz0, cz, r0, dreff, b
     gain = qb[QB_GAIN_F] if i < 2 else qb[QB_GAIN_R]
     for r in range(n):
         lane = i * n + r
-        sph, cph, sth, cth = (
-            A[OR + T_SPH * C + r],
-            A[OR + T_CPH * C + r],
-            A[OR + T_STH * C + r],
-            A[OR + T_CTH * C + r],
-        )
+        sph, cph, sth, cth = _attitude(A, r)
         s = A[OW + L_S * C4 + lane]
         sd = A[OW + L_SD * C4 + lane]
         # suspension.suspension_force as selects, plus the anti-roll bar
@@ -357,32 +358,30 @@ def _string_lane(pt, uw, vsy, vsx, fz, mux, muy, ksx, ksy, u1, v1, dt, modified,
     return u1, v1, fx, fy, mz
 
 
-@njit(**_KW)
-def _tyres_ss(pt, W, dt):
-    """The block's 4 C stretched-string tyres as one lane loop."""
+@njit(**{**_KW, "forceinline": True})
+def _tyres_rows(pt, W, dt, modified, eps):
+    """The tyres of ``W[k, tyre]`` (2-d, for :func:`tyres_across_rows`) as one lane loop."""
     uw, vw, vsx, fz = W[L_UW], W[L_VW], W[L_VSX], W[L_FZ]
     mux, muy, ksx, ksy = W[L_MUX], W[L_MUY], W[L_KSX], W[L_KSY]
     s0, s1, fxo, fyo, mzo = W[L_S0], W[L_S1], W[L_FXO], W[L_FYO], W[L_MZO]
     for k in range(uw.shape[0]):
         u1, v1, fx, fy, mz = _string_lane(
             pt, uw[k], vw[k], vsx[k], fz[k], mux[k], muy[k], ksx[k], ksy[k], s0[k], s1[k], dt,
-            False, 0.0,
+            modified, eps,
         )  # fmt: skip
         s0[k], s1[k], fxo[k], fyo[k], mzo[k] = u1, v1, fx, fy, mz
+
+
+@njit(**_KW)
+def _tyres_ss(pt, W, dt):
+    """Stretched string (``modified`` a constant, so that its branch is folded away)."""
+    _tyres_rows(pt, W, dt, False, 0.0)
 
 
 @njit(**_KW)
 def _tyres_ms(pt, W, dt, eps):
-    """The same for the modified string (sigma* at the kinematic slip)."""
-    uw, vw, vsx, fz = W[L_UW], W[L_VW], W[L_VSX], W[L_FZ]
-    mux, muy, ksx, ksy = W[L_MUX], W[L_MUY], W[L_KSX], W[L_KSY]
-    s0, s1, fxo, fyo, mzo = W[L_S0], W[L_S1], W[L_FXO], W[L_FYO], W[L_MZO]
-    for k in range(uw.shape[0]):
-        u1, v1, fx, fy, mz = _string_lane(
-            pt, uw[k], vw[k], vsx[k], fz[k], mux[k], muy[k], ksx[k], ksy[k], s0[k], s1[k], dt,
-            True, eps,
-        )  # fmt: skip
-        s0[k], s1[k], fxo[k], fyo[k], mzo[k] = u1, v1, fx, fy, mz
+    """Modified string (sigma* at the kinematic slip)."""
+    _tyres_rows(pt, W, dt, True, eps)
 
 
 @njit(**_KW)
@@ -417,12 +416,7 @@ def _pass3(A, pv, dt):
         ksn = T_SFL if i == 0 else (T_SFR if i == 1 else -1)
         for r in range(n):
             lane = i * n + r
-            sph, cph, sth, cth = (
-                A[OR + T_SPH * C + r],
-                A[OR + T_CPH * C + r],
-                A[OR + T_STH * C + r],
-                A[OR + T_CTH * C + r],
-            )
+            sph, cph, sth, cth = _attitude(A, r)
             f_s = A[OW + L_FS * C4 + lane]
             side = A[ORS + (S.RS_TYRE_SIDE + i) * C + r]
             fx = A[OW + L_FXO * C4 + lane]
@@ -494,12 +488,7 @@ def _body(A, pvt, dt):
     for r in range(n):
         U, V, Wv = A[OX + S.S_U * C + r], A[OX + S.S_V * C + r], A[OX + S.S_W * C + r]
         pr, qr, rr = A[OX + S.S_P * C + r], A[OX + S.S_Q * C + r], A[OX + S.S_R * C + r]
-        sph, cph, sth, cth = (
-            A[OR + T_SPH * C + r],
-            A[OR + T_CPH * C + r],
-            A[OR + T_STH * C + r],
-            A[OR + T_CTH * C + r],
-        )
+        sph, cph, sth, cth = _attitude(A, r)
         Fx = A[OR + T_FX * C + r] - drag * U * abs(U)
         a1, a2, a3, a4, a5, a6 = body_accelerations_sc(
             pvt, U, V, Wv, pr, qr, rr, sph, cph, sth, cth,
