@@ -29,7 +29,6 @@ from abs_gym.physics.fastmath import LANE_INLINE, atan_f, exp_f
 from abs_gym.physics.magic_formula import surface_factor
 from abs_gym.physics.mf_lanes import (
     FASTMATH,
-    PO,
     _kya,
     _safe,
     forces_lane,
@@ -103,27 +102,23 @@ _ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 @njit(**LANE_INLINE)
 def _relax_load(p, fz):
     """magic_formula._relaxation_load as selects: (fz limited, dfz)."""
-    fzmin = p[PO + L.I_FZMIN] if p[PO + L.I_FZMIN] > 0.0 else 0.01 * p[PO + L.I_FNOMIN]
+    fzmin = p[L.I_FZMIN] if p[L.I_FZMIN] > 0.0 else 0.01 * p[L.I_FNOMIN]
     fz = fz if fz > fzmin else fzmin
-    fzmax = p[PO + L.I_FZMAX] if p[PO + L.I_FZMAX] > fzmin else _FZ_CAP * p[PO + L.I_FNOMIN]
+    fzmax = p[L.I_FZMAX] if p[L.I_FZMAX] > fzmin else _FZ_CAP * p[L.I_FNOMIN]
     fz = fzmax if fz > fzmax else fz
-    fz0p = p[PO + L.I_FZ0P]
+    fz0p = p[L.I_FZ0P]
     return fz, (fz - fz0p) / fz0p
 
 
 @njit(**LANE_INLINE)
 def _carcass_cxy(p, dfz):
     """magic_formula._carcass (Cx, Cy) at the limited load's dfz, as selects."""
-    mf61 = p[PO + L.I_FORMAT] > 0.5
-    dpi = p[PO + L.I_DPI]
-    cx = p[PO + L.I_LONGITUDINAL_STIFFNESS]
-    cy = p[PO + L.I_LATERAL_STIFFNESS]
-    fcx = (1.0 + p[PO + L.I_PCFX1] * dfz + p[PO + L.I_PCFX2] * dfz * dfz) * (
-        1.0 + p[PO + L.I_PCFX3] * dpi
-    )
-    fcy = (1.0 + p[PO + L.I_PCFY1] * dfz + p[PO + L.I_PCFY2] * dfz * dfz) * (
-        1.0 + p[PO + L.I_PCFY3] * dpi
-    )
+    mf61 = p[L.I_FORMAT] > 0.5
+    dpi = p[L.I_DPI]
+    cx = p[L.I_LONGITUDINAL_STIFFNESS]
+    cy = p[L.I_LATERAL_STIFFNESS]
+    fcx = (1.0 + p[L.I_PCFX1] * dfz + p[L.I_PCFX2] * dfz * dfz) * (1.0 + p[L.I_PCFX3] * dpi)
+    fcy = (1.0 + p[L.I_PCFY1] * dfz + p[L.I_PCFY2] * dfz * dfz) * (1.0 + p[L.I_PCFY3] * dpi)
     return (cx * fcx if mf61 else cx), (cy * fcy if mf61 else cy)
 
 
@@ -132,25 +127,25 @@ def _lengths_lane(p, fz, ksx, ksy):
     """transient._string_lengths(p, fz, 0, ld) as straight-line code (camber 0), with
     sin(2 atan u) = 2 u / (1 + u^2) (exact identity) in eq (10)."""
     fz, dfz = _relax_load(p, fz)
-    has_pt = p[PO + L.I_HAS_PT] > 0.5
-    mf61 = p[PO + L.I_FORMAT] > 0.5
-    fz0 = p[PO + L.I_FNOMIN]
-    r0 = p[PO + L.I_UNLOADED_RADIUS]
-    lfzo = p[PO + L.I_LFZO]
+    has_pt = p[L.I_HAS_PT] > 0.5
+    mf61 = p[L.I_FORMAT] > 0.5
+    fz0 = p[L.I_FNOMIN]
+    r0 = p[L.I_UNLOADED_RADIUS]
+    lfzo = p[L.I_LFZO]
     # one exp: exp(-PTX3 dfz) (eq 9) or exp(PKX3 dfz) of Kxk (eq 15)
-    e = exp_f(-p[PO + L.I_PTX3] * dfz if has_pt else p[PO + L.I_PKX3] * dfz)
-    sk_pt = fz * (p[PO + L.I_PTX1] + p[PO + L.I_PTX2] * dfz) * e * (r0 / fz0) * p[PO + L.I_LSGKP]
-    u = fz / _safe(p[PO + L.I_PTY2] * fz0 * lfzo)
-    sa_pt = p[PO + L.I_PTY1] * (2.0 * u / (1.0 + u * u)) * r0 * lfzo * p[PO + L.I_LSGAL]
+    e = exp_f(-p[L.I_PTX3] * dfz if has_pt else p[L.I_PKX3] * dfz)
+    sk_pt = fz * (p[L.I_PTX1] + p[L.I_PTX2] * dfz) * e * (r0 / fz0) * p[L.I_LSGKP]
+    u = fz / _safe(p[L.I_PTY2] * fz0 * lfzo)
+    sa_pt = p[L.I_PTY1] * (2.0 * u / (1.0 + u * u)) * r0 * lfzo * p[L.I_LSGAL]
     # MF 6.1 (no PTX/PTY): sigma = slip stiffness / carcass stiffness
-    kxk = fz * (p[PO + L.I_PKX1] + p[PO + L.I_PKX2] * dfz) * e * p[PO + L.I_LKX]
-    dpi = p[PO + L.I_DPI]
-    kxk *= (1.0 + p[PO + L.I_PPX1] * dpi + p[PO + L.I_PPX2] * dpi * dpi) if mf61 else 1.0
+    kxk = fz * (p[L.I_PKX1] + p[L.I_PKX2] * dfz) * e * p[L.I_LKX]
+    dpi = p[L.I_DPI]
+    kxk *= (1.0 + p[L.I_PPX1] * dpi + p[L.I_PPX2] * dpi * dpi) if mf61 else 1.0
     cx, cy = _carcass_cxy(p, dfz)
     kya = _kya(p, fz, 0.0, mf61)
     sk = sk_pt if has_pt else abs(kxk / _safe(cx))
     sa = sa_pt if has_pt else abs(kya / _safe(cy))
-    curve_sigma = p[PO + L.I_SURF_SIGMA] > 0.5
+    curve_sigma = p[L.I_SURF_SIGMA] > 0.5
     sk = abs(sk * ksx if curve_sigma else sk)
     sa = abs(sa * ksy if curve_sigma else sa)
     return (sk if sk > SIGMA_MIN else SIGMA_MIN), (sa if sa > SIGMA_MIN else SIGMA_MIN)
@@ -209,12 +204,10 @@ def _contact_mass4(ws, p, dt, m, kx0, ky0, cx0, cy0, sc0, qra1, qra2, k_load, c_
     """transient._step_contact_mass for the four lanes (w = 0): ROS2 with the exact Jacobian
     (lane partials), block elimination to 2 x 2."""
     g = _ROS2_GAMMA
-    mf61 = p[PO + L.I_FORMAT] > 0.5
-    r0 = p[PO + L.I_UNLOADED_RADIUS]
-    cz = p[PO + L.I_VERTICAL_STIFFNESS] * (
-        (1.0 + p[PO + L.I_PFZ1] * p[PO + L.I_DPI]) if mf61 else 1.0
-    )
-    file_sigma = p[PO + L.I_SURF_KEXP] != 0.0 and p[PO + L.I_SURF_SIGMA] < 0.5
+    mf61 = p[L.I_FORMAT] > 0.5
+    r0 = p[L.I_UNLOADED_RADIUS]
+    cz = p[L.I_VERTICAL_STIFFNESS] * ((1.0 + p[L.I_PFZ1] * p[L.I_DPI]) if mf61 else 1.0)
+    file_sigma = p[L.I_SURF_KEXP] != 0.0 and p[L.I_SURF_SIGMA] < 0.5
     for i in range(NL):
         uw = ws[W_UW + i]
         vsy = ws[W_VW + i]
