@@ -619,14 +619,14 @@ class Prototype:
     """The benchmark's batch (``abs_gym.bench.items._batch``: straight, dry, 70 km/h, valve
     commands cycling apply, apply, hold, release, 10 steps per call) in both layouts."""
 
-    def __init__(self, rows: int = 256, model: str = "stretched_string"):
+    def __init__(self, rows: int = 256):
         from abs_gym.sim.batch import VehicleBatch
 
         if rows % C:
             raise ValueError(f"rows ({rows}) must be a multiple of the block size {C}")
         b = VehicleBatch(rows)
         for i in range(rows):
-            b.configure(i, "straight", model, "dry")
+            b.configure(i, "straight", "stretched_string", "dry")  # the tyres it covers
         b.reset()
         if np.any(b.RS[:, S.RS_ABS_ON] > 0.5):
             raise ValueError("the prototype covers ABS-off rows only")
@@ -776,7 +776,7 @@ def tyres_across_rows(rows: int = 256, rounds: int = 5, reps: int = 200) -> dict
 
 def measure(rows: int = 256, rounds: int = 5, calls: int = 30) -> dict:
     """Agreement after 40 calls (400 steps), then the per-row step and the prototype timed
-    interleaved, then the ablation; figures in us per row and physics step."""
+    interleaved, then each phase alone; figures in us per row and physics step."""
     pr = Prototype(rows)
     bad = 0
     for k in range(40):
