@@ -21,18 +21,17 @@ import dataclasses  # noqa: E402
 import json  # noqa: E402
 import time  # noqa: E402
 
-import torch  # noqa: E402
-
 from abs_gym._paths import config_path  # noqa: E402
 from agents.algos import make_model  # noqa: E402
 from agents.config import load_train_config  # noqa: E402
 from agents.learner_env import make_train_env  # noqa: E402
+from agents.training import set_torch_threads  # noqa: E402
 
 
 def measure(parallel: bool, threads: int, steps: int, n_envs: int | None = None) -> dict:
     """One variant: env steps/s and cores busy of ``steps`` PPO decisions (see module doc);
     ``n_envs`` None: the default config's (its ``n_steps`` kept)."""
-    torch.set_num_threads(threads)
+    set_torch_threads(threads)
     cfg = load_train_config(config_path("train", "default.yaml"), n_envs=n_envs)
     n_envs = cfg.n_envs
     extra = dict(cfg.env.extra)

@@ -34,6 +34,7 @@ Run folder layout (``--out``, default ``runs/<algo>_<timestamp>``)::
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -44,6 +45,7 @@ import yaml
 
 from abs_gym.errors import ConfigError
 from agents.algos import algo_class, build_hyperparams, make_model
+from agents.background import BackgroundEvaluator
 from agents.callbacks import BoschEvalCallback, make_callbacks
 from agents.config import (
     ALGOS,
@@ -93,9 +95,23 @@ __all__ = [
     "pretrain_dagger",
     "run_folder_of",
     "save_model",
+    "set_torch_threads",
     "teacher_actions",
     "train",
 ]
+
+
+def set_torch_threads(n: int) -> None:
+    """torch's CPU threads, set after numba's thread pool is up. numba's OpenMP threading layer
+    sets the process's OpenMP thread count (which torch runs on) to numba's own when it starts
+    its pool, at the first ``prange`` env step: a count set before that is lost, and the PPO
+    update then ran on 2 threads (measured on the 2-core machine: 1.4x the update's wall time
+    when idle, far more under load with the pool's threads spinning; docs/training.md,
+    "Training time"). Starting the pool first (``numba.get_num_threads``) keeps ``n``."""
+    import numba
+
+    numba.get_num_threads()  # starts numba's pool, if not yet started
+    torch.set_num_threads(int(n))
 
 
 def _resume_model(cfg: TrainConfig, run_dir: Path, resume: Path, device: str, log):
@@ -140,7 +156,14 @@ def _new_model(cfg: TrainConfig, run_dir: Path, device: str, log):
 
 
 def _learn(
-    model, cfg: TrainConfig, run_dir: Path, remaining: int, resumed: bool, progress_bar, log
+    model,
+    cfg: TrainConfig,
+    run_dir: Path,
+    remaining: int,
+    resumed: bool,
+    progress_bar,
+    log,
+    evaluator=None,
 ):
     """``model.learn`` for ``remaining`` steps; Ctrl-C saves ``checkpoints/interrupted_<N>_steps/``.
     Returns whether it was interrupted."""
@@ -149,7 +172,7 @@ def _learn(
     try:
         model.learn(
             total_timesteps=remaining,
-            callback=make_callbacks(cfg, run_dir),
+            callback=make_callbacks(cfg, run_dir, evaluator),
             reset_num_timesteps=not resumed,
             progress_bar=progress_bar,
             tb_log_name=cfg.algo.upper(),
@@ -162,9 +185,21 @@ def _learn(
     return False
 
 
-def _final_evaluation(model, run_dir: Path, io: PolicyIO, episodes: int, summary: dict, log):
-    """The best model (else the last) vs Bosch and the oracle on every cell: ``scores.*``."""
-    suite = benchmark_suite(episodes=episodes, manoeuvres=("straight", "turn"))
+#: the final table's baselines and the env options they run with
+BASELINES = (("bosch", {"action_mode": "valve"}), ("ideal_slip", {"action_mode": "continuous"}))
+
+
+def _final_suite(episodes: int):
+    return benchmark_suite(episodes=episodes, manoeuvres=("straight", "turn"))
+
+
+def _final_evaluation(
+    model, run_dir: Path, io: PolicyIO, episodes: int, summary: dict, log, baselines=None
+):
+    """The best model (else the last) vs Bosch and the oracle on every cell: ``scores.*``.
+    ``baselines``: Futures of the baselines' rows (:data:`BASELINES`, computed in the
+    background); else they are run here."""
+    suite = _final_suite(episodes)
     if (run_dir / "best" / "model.zip").exists():
         learned = load_sb3_policy(run_dir / "best", name="learned")
         summary["evaluated_model"] = str(run_dir / "best")
@@ -172,8 +207,8 @@ def _final_evaluation(model, run_dir: Path, io: PolicyIO, episodes: int, summary
         learned = SB3Policy(model, model.get_env(), name="learned", io=io)
         summary["evaluated_model"] = str(run_dir / "final")
     rows = evaluate_policy(learned, suite)
-    rows += evaluate_policy("bosch", suite, env_kwargs={"action_mode": "valve"})
-    rows += evaluate_policy("ideal_slip", suite, env_kwargs={"action_mode": "continuous"})
+    for k, (name, kw) in enumerate(BASELINES):
+        rows += baselines[k].result() if baselines else evaluate_policy(name, suite, env_kwargs=kw)
     write_scores(rows, run_dir / "scores")
     log((run_dir / "scores.md").read_text())
     summary["scores"] = str(run_dir / "scores.md")
@@ -201,7 +236,7 @@ def train(
     ``checkpoints/interrupted_<N>_steps/`` and returns (``summary["interrupted"]``).
     """
     if torch_threads:
-        torch.set_num_threads(int(torch_threads))
+        set_torch_threads(torch_threads)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -216,21 +251,33 @@ def train(
     (run_dir / "checkpoints").mkdir(exist_ok=True)
     (run_dir / "checkpoints" / "policy_io.json").write_text(json.dumps(io.to_dict()))
     remaining = int(cfg.total_timesteps) - done
-    t_learn = time.perf_counter()
-    interrupted = _learn(model, cfg, run_dir, remaining, resume is not None, progress_bar, log)
-    t_learn = time.perf_counter() - t_learn
-    if not interrupted:
-        save_model(model, run_dir / "final")
-    summary: dict[str, Any] = {
-        "algo": cfg.algo,
-        "num_timesteps": int(model.num_timesteps),
-        "pretrain_env_steps": int(pre_steps),
-        "learn_wall_time_s": t_learn,
-        "run_dir": str(run_dir),
-        "interrupted": interrupted,
-    }
-    if evaluate_at_end and not interrupted:
-        _final_evaluation(model, run_dir, io, final_episodes, summary, log)
+    evaluator = BackgroundEvaluator() if cfg.eval.background else None
+    baselines = None
+    try:
+        if evaluator is not None and evaluate_at_end:
+            suite = _final_suite(final_episodes)
+            baselines = [evaluator.submit(name, suite, kw) for name, kw in BASELINES]
+        t_learn = time.perf_counter()
+        interrupted = _learn(
+            model, cfg, run_dir, remaining, resume is not None, progress_bar, log, evaluator
+        )
+        t_learn = time.perf_counter() - t_learn
+        if not interrupted:
+            save_model(model, run_dir / "final")
+        summary: dict[str, Any] = {
+            "algo": cfg.algo,
+            "num_timesteps": int(model.num_timesteps),
+            "pretrain_env_steps": int(pre_steps),
+            "learn_wall_time_s": t_learn,
+            "run_dir": str(run_dir),
+            "interrupted": interrupted,
+        }
+        if evaluate_at_end and not interrupted:
+            _final_evaluation(model, run_dir, io, final_episodes, summary, log, baselines)
+    finally:
+        if evaluator is not None:
+            evaluator.close(cancel=True)
+        shutil.rmtree(run_dir / "eval_snapshots", ignore_errors=True)
     summary["wall_time_s"] = time.perf_counter() - t0
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     venv.close()

@@ -30,13 +30,13 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-import torch
 
 import abs_gym  # noqa: F401 - registers the ids
 from abs_gym.envs.sb3 import to_sb3
 from agents.config import POLICY_ENV_KEYS
 from agents.evaluate import SB3Policy, benchmark_suite, evaluate_policy
 from agents.policy_io import PolicyIO
+from agents.training import set_torch_threads
 
 SURFACES = ("dry", "wet", "snow")
 
@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.summary:
         summary(args.summary)
         return
-    torch.set_num_threads(args.threads)
+    set_torch_threads(args.threads)
     kwargs = json.loads(args.kwargs)
     if "speed" in kwargs and isinstance(kwargs["speed"], list):
         kwargs["speed"] = tuple(kwargs["speed"])
