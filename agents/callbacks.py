@@ -4,6 +4,7 @@ against the Bosch baseline that keeps the best model."""
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
@@ -20,9 +21,17 @@ class BoschEvalCallback(BaseCallback):
     learned / Bosch), ``eval/abs_efficiency``, ``eval/max_lateral_deviation_m``; saves
     ``best/`` when the score of ``eval.criterion`` improves (the total distance ratio, or the
     worst cell's ratio: :func:`validation_scores`; the best value survives ``--resume``).
-    Each evaluation appends its per-cell ratios to ``eval_history.jsonl``."""
+    Each evaluation appends its per-cell ratios to ``eval_history.jsonl``.
 
-    def __init__(self, cfg: TrainConfig, run_dir: Path):
+    With an ``evaluator`` (:class:`agents.background.BackgroundEvaluator`, ``eval.background``)
+    the model is saved as a snapshot (``eval_snapshots/<N>_steps/``, the files of ``best/``)
+    and evaluated in the worker process while training goes on; each result is recorded, in
+    order, when it has arrived (the snapshot becomes ``best/`` if it is the best), and at the
+    end of training the callback waits for the last. The rows are those of the in-process
+    evaluation (the same weights and statistics, the same episodes); the ``eval/*`` values
+    reach TensorBoard at the step where they arrived."""
+
+    def __init__(self, cfg: TrainConfig, run_dir: Path, evaluator=None):
         super().__init__()
         self.cfg = cfg
         self.run_dir = Path(run_dir)
@@ -39,30 +48,67 @@ class BoschEvalCallback(BaseCallback):
         self.bosch = None
         self.next_eval = cfg.eval.freq
         self.history: list[dict] = []
+        self.evaluator = evaluator
+        self._bosch_future = None
+        self._pending: list[tuple[int, Path, object]] = []  # (steps, snapshot, Future of rows)
 
     def _on_training_start(self) -> None:
         f = self.cfg.eval.freq
         self.next_eval = (self.num_timesteps // f + 1) * f
+        if self.evaluator is not None and self.bosch is None:
+            self._bosch_future = self.evaluator.submit("bosch", self.suite, self._bosch_kwargs())
         if self.num_timesteps == 0 and not self.best_file.exists():
             self._evaluate()  # the starting point (e.g. the pre-trained student) competes
 
     def _on_step(self) -> bool:
+        if self._pending and self._pending[0][2].done():
+            self._collect(wait=False)
         if self.num_timesteps < self.next_eval:
             return True
         self.next_eval += self.cfg.eval.freq
         self._evaluate()
         return True
 
+    def _on_training_end(self) -> None:
+        if self._pending:
+            self._collect(wait=True)
+            self.logger.dump(self.num_timesteps)
+
+    def _bosch_kwargs(self) -> dict:
+        return {"action_mode": "valve", **self.cfg.eval.env_kwargs()}
+
+    def _bosch_rows(self) -> list[dict]:
+        if self.bosch is None:
+            if self._bosch_future is not None:
+                rows = self._bosch_future.result()
+            else:
+                rows = evaluate_policy("bosch", self.suite, env_kwargs=self._bosch_kwargs())
+            self.bosch = summarise(rows)
+        return self.bosch
+
     def _evaluate(self) -> None:
         cfg = self.cfg
         ekw = cfg.eval.env_kwargs()
-        if self.bosch is None:
-            self.bosch = summarise(
-                evaluate_policy("bosch", self.suite, env_kwargs={"action_mode": "valve", **ekw})
-            )
-        pol = SB3Policy(self.model, self.model.get_env(), io=cfg.io)
-        rows = summarise(evaluate_policy(pol, self.suite, env_kwargs=ekw))
-        sc = validation_scores(rows, self.bosch)
+        n = int(self.num_timesteps)
+        if self.evaluator is None:
+            self._bosch_rows()
+            pol = SB3Policy(self.model, self.model.get_env(), io=cfg.io)
+            self._record(n, evaluate_policy(pol, self.suite, env_kwargs=ekw), None)
+            return
+        snapshot = self.run_dir / "eval_snapshots" / f"{n}_steps"
+        save_model(self.model, snapshot)
+        self._pending.append((n, snapshot, self.evaluator.submit(str(snapshot), self.suite, ekw)))
+
+    def _collect(self, wait: bool) -> None:
+        """Record the finished background evaluations, in order (all of them with ``wait``)."""
+        while self._pending and (wait or self._pending[0][2].done()):
+            n, snapshot, fut = self._pending.pop(0)
+            self._record(n, fut.result(), snapshot)
+
+    def _record(self, n: int, rows: list[dict], snapshot: Path | None) -> None:
+        cfg = self.cfg
+        rows = summarise(rows)
+        sc = validation_scores(rows, self._bosch_rows())
         ratio = sc["distance_vs_bosch"]
         eff = sum(r["abs_efficiency"] for r in rows) / len(rows)
         lat = max(r["max_lateral_deviation_m"] for r in rows)
@@ -72,7 +118,7 @@ class BoschEvalCallback(BaseCallback):
         self.logger.record("eval/worst_cell_vs_bosch", sc["worst_cell_vs_bosch"])
         score = sc[CRITERION_KEYS[cfg.eval.criterion]]
         entry = {
-            "num_timesteps": int(self.num_timesteps),
+            "num_timesteps": n,
             "distance_vs_bosch": ratio,
             "abs_efficiency": eff,
             "worst_cell_vs_bosch": sc["worst_cell_vs_bosch"],
@@ -85,17 +131,24 @@ class BoschEvalCallback(BaseCallback):
             f.write(json.dumps(entry) + "\n")
         if score < self.best:
             self.best = score
-            save_model(self.model, self.run_dir / "best")
+            best = self.run_dir / "best"
+            if snapshot is None:
+                save_model(self.model, best)
+            else:
+                shutil.rmtree(best, ignore_errors=True)
+                shutil.copytree(snapshot, best)
             self.best_file.write_text(json.dumps(entry))
+        if snapshot is not None:
+            shutil.rmtree(snapshot, ignore_errors=True)
 
 
-def make_callbacks(cfg: TrainConfig, run_dir: Path) -> list[BaseCallback]:
+def make_callbacks(cfg: TrainConfig, run_dir: Path, evaluator=None) -> list[BaseCallback]:
     """SB3's CheckpointCallback (every ``checkpoint_freq`` steps, with the VecNormalize
-    statistics) and the :class:`BoschEvalCallback`."""
+    statistics) and the :class:`BoschEvalCallback` (in the ``evaluator``'s process if given)."""
     ckpt = CheckpointCallback(
         save_freq=max(1, cfg.checkpoint_freq // cfg.n_envs),
         save_path=str(Path(run_dir) / "checkpoints"),
         name_prefix="model",
         save_vecnormalize=True,
     )
-    return [ckpt, BoschEvalCallback(cfg, run_dir)]
+    return [ckpt, BoschEvalCallback(cfg, run_dir, evaluator)]

@@ -101,8 +101,13 @@ class EvalConfig:
     #: Bosch, over the validation cells; "worst_cell" = the largest per-cell ratio learned /
     #: Bosch (a checkpoint that fails one cell is not kept for its mean)
     criterion: str = "total"
+    #: run the evaluations (and the final table's Bosch and oracle rows) in a second process
+    #: while training goes on (:mod:`agents.background`); the same rows
+    background: bool = False
 
     def __post_init__(self):
+        if not isinstance(self.background, bool):
+            raise ConfigError(f"eval.background must be true or false, got {self.background!r}")
         if self.freq <= 0 or self.episodes <= 0:
             raise ConfigError("eval.freq and eval.episodes must be positive")
         if self.criterion not in EVAL_CRITERIA:

@@ -218,6 +218,9 @@ def trial_train_data(base: Mapping, sweep: SweepConfig, params: Mapping[str, Any
         if k not in _RESERVED:
             set_dotted(data, k, v)
     data["seed"] = int(trial_seed(sweep, params))
+    # a trial is one core's work, and its checkpoint reports follow the evaluations in step
+    # (the same rows as a background evaluation: agents.background)
+    set_dotted(data, "eval.background", False)
     return data
 
 

@@ -365,6 +365,44 @@ def test_train_checkpoint_resume_evaluate(tmp_path):
     assert np.isfinite(out[0]["braking_distance_m"])
 
 
+def test_background_evaluation_is_the_in_process_one(tmp_path, monkeypatch):
+    """``eval.background``: the periodic evaluations and the final table's baselines run in a
+    second process beside the training; the run (evaluation history, kept model, final table)
+    is the one evaluated in process. (The final table cut to one cell, for time.)"""
+    import dataclasses
+
+    import agents.training as tr
+    from agents.evaluate import benchmark_suite
+
+    monkeypatch.setattr(
+        tr,
+        "_final_suite",
+        lambda episodes: benchmark_suite(1, ["contact_mass"], ["dry"], ["straight"]),
+    )
+    base = load_train_config(_tiny_config(tmp_path), total_timesteps=2048)
+    base = dataclasses.replace(
+        base,
+        pretrain=dataclasses.replace(base.pretrain, method="none"),
+        env=dataclasses.replace(base.env, speed_range_kmh=(15.0, 20.0)),
+        eval=dataclasses.replace(base.eval, speed_kmh=(15.0, 20.0)),
+    )
+    runs = {}
+    for bg in (False, True):
+        cfg = dataclasses.replace(base, eval=dataclasses.replace(base.eval, background=bg))
+        run = tmp_path / f"run{bg}"
+        tr.train(cfg, run, progress_bar=False, log=lambda s: None)
+        hist = [json.loads(x) for x in (run / "eval_history.jsonl").read_text().splitlines()]
+        runs[bg] = (
+            hist,
+            json.loads((run / "best" / "eval.json").read_text()),
+            json.loads((run / "scores.json").read_text()),
+        )
+        assert not (run / "eval_snapshots").exists()
+    assert [h["num_timesteps"] for h in runs[True][0]] == [0, 1024, 2048]
+    assert {r["policy"] for r in runs[True][2]} == {"learned", "bosch", "ideal_slip"}
+    assert runs[True] == runs[False]
+
+
 @pytest.mark.slow
 def test_ctrl_c_saves_a_checkpoint(tmp_path):
     cfg_file = _tiny_config(tmp_path)

@@ -40,6 +40,7 @@ eval:
   surfaces: [dry, wet, snow]
   manoeuvres: [straight, turn]
   speed_kmh: [55, 85]      # validation episodes, not the 70 km/h test episodes
+  background: true         # evaluations in a second process beside the training (same rows)
 learner:
   slip_features: false      # the env's observation already has the ECU slip estimates
   speed_observer: false     # ... and the ECU speed estimate
