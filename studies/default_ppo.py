@@ -101,7 +101,9 @@ def run_seed(env_id: str, kwargs: dict, seed: int, timesteps: int, n_envs: int, 
     return res
 
 
-def _line(res: dict, bosch: list[dict]) -> str:
+def figures(res: dict, bosch: list[dict]) -> dict:
+    """A seed's figures: cells no longer than Bosch, the mean and worst distance ratio, the mean
+    ratio per surface, the turn cells with lateral deviation within 1.1 x Bosch's."""
     rt = ratios(res["rows"], bosch)
     d = np.array([v["distance"] for v in rt.values()])
     lat = [v["lateral"] for v in rt.values() if "lateral" in v]
@@ -109,10 +111,16 @@ def _line(res: dict, bosch: list[dict]) -> str:
         f"{np.mean([v['distance'] for k, v in rt.items() if k.split('/')[1] == s]):.2f}"
         for s in SURFACES
     )
+    return {"cells": int((d <= 1.0).sum()), "mean": d.mean(), "max": d.max(), "by_surface": by_s,
+            "lateral": sum(x <= 1.1 for x in lat)}  # fmt: skip
+
+
+def _line(res: dict, bosch: list[dict]) -> str:
+    f = figures(res, bosch)
     return (
-        f"seed {res['seed']}: no longer than Bosch in {int((d <= 1.0).sum()):2d}/18 cells, "
-        f"distance / Bosch mean {d.mean():.3f} max {d.max():.2f} (dry / wet / snow {by_s}), "
-        f"lateral <= 1.1 x Bosch in {sum(x <= 1.1 for x in lat)}/9 turn cells; "
+        f"seed {res['seed']}: no longer than Bosch in {f['cells']:2d}/18 cells, distance / Bosch "
+        f"mean {f['mean']:.3f} max {f['max']:.2f} (dry / wet / snow {f['by_surface']}), "
+        f"lateral <= 1.1 x Bosch in {f['lateral']}/9 turn cells; "
         f"learning {res['learn_wall_s']:.0f} s"
     )
 
@@ -124,18 +132,12 @@ def summary(folders: list[Path]) -> None:
     print("|---|---|---|---|---|---|---|")
     for folder in folders:
         bosch = json.loads((folder / "bosch.json").read_text())
-        for f in sorted(folder.glob("seed*.json")):
-            res = json.loads(f.read_text())
-            rt = ratios(res["rows"], bosch)
-            d = np.array([v["distance"] for v in rt.values()])
-            lat = [v["lateral"] for v in rt.values() if "lateral" in v]
-            by_s = " / ".join(
-                f"{np.mean([v['distance'] for k, v in rt.items() if k.split('/')[1] == s]):.2f}"
-                for s in SURFACES
-            )
+        for path in sorted(folder.glob("seed*.json")):
+            res = json.loads(path.read_text())
+            f = figures(res, bosch)
             print(
-                f"| {folder.name} | {res['seed']} | {int((d <= 1.0).sum())}/18 | {by_s} | "
-                f"{d.max():.2f} | {sum(x <= 1.1 for x in lat)}/9 | {res['learn_wall_s']:.0f} |"
+                f"| {folder.name} | {res['seed']} | {f['cells']}/18 | {f['by_surface']} | "
+                f"{f['max']:.2f} | {f['lateral']}/9 | {res['learn_wall_s']:.0f} |"
             )
 
 

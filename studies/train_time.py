@@ -9,10 +9,13 @@ same models and tables) with timers around the phases, wrapped at the class leve
 is unchanged: the rollouts (``collect_rollouts``), inside them the env's step
 (``BrakingCore.step``: the numba kernel and its few lines of Python) and the policy's forward
 pass, the PPO update (``train``), the periodic evaluations (``BoschEvalCallback._evaluate``,
-called from inside the rollouts) and, after learning, the final evaluation. Each phase's time
+called from inside the rollouts; with ``eval.background`` only the snapshot and its hand-over,
+plus the wait for the last results at the end of learning) and, after learning, the final
+evaluation. Each phase's time
 is exclusive of the phases nested in it ("rollout" is the rest of the rollouts: SB3's buffers,
 the VecEnv wrappers, the callbacks' bookkeeping). Wall times (``time.perf_counter``) and the
-process CPU time (cores busy = CPU / wall); the env share is the env step's time during
+process CPU time (cores busy = CPU / wall, of the training process: a background evaluator's
+process is not counted); the env share is the env step's time during
 learning (rollouts and periodic evaluations) over the learning wall time. Extra arguments go
 to train.py (``--no-progress`` is added).
 """
@@ -30,7 +33,7 @@ from contextlib import contextmanager
 TIMES: dict[str, float] = defaultdict(float)  # exclusive time per phase (nested ones apart)
 CALLS: dict[str, int] = defaultdict(int)
 _STACK: list[list] = []  # [key, time spent in nested timed calls]
-PHASES = ("rollout", "update", "evaluation")
+PHASES = ("rollout", "update", "evaluation", "waiting for evaluations")
 
 
 def _wrap(cls, name: str, label: str) -> None:
@@ -68,6 +71,7 @@ def _timers():
         (OnPolicyAlgorithm, "collect_rollouts"),
         (PPO, "train"),
         (BoschEvalCallback, "_evaluate"),
+        (BoschEvalCallback, "_on_training_end"),
         (BrakingCore, "step"),
         (ActorCriticPolicy, "forward"),
     ]
@@ -75,6 +79,7 @@ def _timers():
     _wrap(OnPolicyAlgorithm, "collect_rollouts", "rollout")
     _wrap(PPO, "train", "update")
     _wrap(BoschEvalCallback, "_evaluate", "evaluation")
+    _wrap(BoschEvalCallback, "_on_training_end", "waiting for evaluations")
     _wrap(BrakingCore, "step", "env step")
     _wrap(ActorCriticPolicy, "forward", "policy forward")
     try:
@@ -99,7 +104,7 @@ def run(argv: list[str]) -> dict:
     wall = time.perf_counter() - t0
     c1 = os.times()
     learn = summary["learn_wall_time_s"]
-    env_learn = TIMES["env step in rollout"] + TIMES["env step in evaluation"]
+    env_learn = TIMES.get("env step in rollout", 0.0) + TIMES.get("env step in evaluation", 0.0)
     out = {
         "argv": argv,
         "run_dir": str(run_dir),
@@ -128,7 +133,7 @@ def report(r: dict) -> str:
         f"{r['env_share_of_learning'] * 100:.0f} % of learning",
     ]
     for k in sorted(p):
-        lines.append(f"  {k:28s} {p[k]:7.1f} s  ({r['calls'][k]} calls)")
+        lines.append(f"  {k:28s} {p[k]:7.1f} s  ({r['calls'].get(k, 0)} calls)")
     lines.append(f"  load average {r['load'][0]:.2f}; scores: {r['scores']}")
     return "\n".join(lines)
 
