@@ -1,5 +1,5 @@
 # Default run of `python train.py`: PPO FROM SCRATCH (no oracle, no demonstrations, no
-# privileged observation), under a minute on 2 CPU cores including the final evaluation.
+# privileged observation), 15-60 s on 2 CPU cores including the final evaluation.
 # The env options are the task of the main id abs_gym/AbsBraking-v3 (abs_gym.envs.TASK_V3):
 # the action is a target slip per wheel (env action_mode "slip_target"), held for the decision
 # period (10 ms) while the env's inner wheel-slip loop tracks it every ECU period (2 ms) on the
@@ -14,7 +14,8 @@
 # Hyperparameters in the RL Zoo's style (one block per algorithm; the block of `algo` is
 # used; keys checked against the SB3 constructor).
 algo: ppo
-total_timesteps: 300000     # decisions (10 ms each), summed over the envs
+total_timesteps: 200000     # decisions (10 ms each), summed over the envs: 18 of 18 cells
+                            # on seeds 0-5 (300k before; docs/training.md, "Training time")
 n_envs: 64                  # one numba call steps 64 envs: a quarter of the Python steps of 16
 seed: 0
 normalize_obs: true

@@ -14,7 +14,7 @@
 # (docs/training.md, "RL Baselines3 Zoo").
 abs_gym/AbsBraking-v3:
   n_envs: 64
-  n_timesteps: !!float 3e5       # decisions (10 ms each), summed over the envs
+  n_timesteps: !!float 2e5       # decisions (10 ms each), summed over the envs
   policy: MlpPolicy
   normalize: "{'norm_obs': True, 'norm_reward': True}"   # the Zoo adds gamma below
   n_steps: 64                    # x 64 envs = 4096 decisions per update
