@@ -32,7 +32,11 @@ def _evaluate(policy: str, suite: list, env_kwargs: dict | None) -> list[dict]:
 class BackgroundEvaluator:
     """One worker process for :func:`agents.evaluate.evaluate_policy` calls (see module doc).
     ``submit`` returns a Future of the rows; ``close`` waits for the submitted work (or drops
-    it with ``cancel=True``) and ends the worker."""
+    it with ``cancel=True``) and ends the worker.
+
+    ``spawn`` imports the main module again in the worker: a script that trains with
+    ``eval.background`` must start it under ``if __name__ == "__main__":`` (``train.py``
+    does)."""
 
     def __init__(self):
         self._pool = ProcessPoolExecutor(
@@ -40,14 +44,24 @@ class BackgroundEvaluator:
             mp_context=multiprocessing.get_context("spawn"),
             initializer=_init_worker,
         )
+        self._futures: list[Future] = []
 
     def submit(self, policy: str, suite: list, env_kwargs: dict | None = None) -> Future:
         """``policy``: a built-in policy name (``bosch``, ``ideal_slip``, ...) or the path of a
         saved model folder (``agents.run_files.save_model``)."""
-        return self._pool.submit(_evaluate, str(policy), list(suite), env_kwargs)
+        fut = self._pool.submit(_evaluate, str(policy), list(suite), env_kwargs)
+        self._futures.append(fut)
+        return fut
 
     def close(self, cancel: bool = False) -> None:
-        self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        if not cancel:
+            for fut in self._futures:
+                fut.exception()  # wait for the submitted work
+        # nothing is left to compute: end the worker now rather than wait for its interpreter
+        # to tear down torch and numba (0.4-0.5 s, at the training process's exit, measured)
+        for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
+            proc.terminate()
+        self._pool.shutdown(wait=False, cancel_futures=True)
 
     def __enter__(self) -> BackgroundEvaluator:
         return self
