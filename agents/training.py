@@ -194,19 +194,37 @@ def _final_suite(episodes: int):
 
 
 def _final_evaluation(
-    model, run_dir: Path, io: PolicyIO, episodes: int, summary: dict, log, baselines=None
+    model,
+    run_dir: Path,
+    io: PolicyIO,
+    episodes: int,
+    summary: dict,
+    log,
+    baselines=None,
+    evaluator=None,
 ):
     """The best model (else the last) vs Bosch and the oracle on every cell: ``scores.*``.
     ``baselines``: Futures of the baselines' rows (:data:`BASELINES`, computed in the
-    background); else they are run here."""
+    background); else they are run here. With an ``evaluator`` the worker process scores every
+    other cell of the learned model (the rows are the same, in the suite's order)."""
     suite = _final_suite(episodes)
-    if (run_dir / "best" / "model.zip").exists():
-        learned = load_sb3_policy(run_dir / "best", name="learned")
-        summary["evaluated_model"] = str(run_dir / "best")
+    best = run_dir / "best"
+    if (best / "model.zip").exists():
+        learned = load_sb3_policy(best, name="learned")
+        summary["evaluated_model"] = str(best)
     else:
         learned = SB3Policy(model, model.get_env(), name="learned", io=io)
         summary["evaluated_model"] = str(run_dir / "final")
-    rows = evaluate_policy(learned, suite)
+    if evaluator is not None and (best / "model.zip").exists():
+        half = evaluator.submit(str(best), suite[1::2])
+        mine = evaluate_policy(learned, suite[0::2])
+        theirs = half.result()
+        for r in theirs:
+            r["policy"] = "learned"  # the worker names the policy after its folder
+        rows = [None] * len(suite)
+        rows[0::2], rows[1::2] = mine, theirs
+    else:
+        rows = evaluate_policy(learned, suite)
     for k, (name, kw) in enumerate(BASELINES):
         rows += baselines[k].result() if baselines else evaluate_policy(name, suite, env_kwargs=kw)
     write_scores(rows, run_dir / "scores")
@@ -273,7 +291,9 @@ def train(
             "interrupted": interrupted,
         }
         if evaluate_at_end and not interrupted:
-            _final_evaluation(model, run_dir, io, final_episodes, summary, log, baselines)
+            _final_evaluation(
+                model, run_dir, io, final_episodes, summary, log, baselines, evaluator
+            )
     finally:
         if evaluator is not None:
             evaluator.close(cancel=True)

@@ -368,7 +368,8 @@ def test_train_checkpoint_resume_evaluate(tmp_path):
 def test_background_evaluation_is_the_in_process_one(tmp_path, monkeypatch):
     """``eval.background``: the periodic evaluations and the final table's baselines run in a
     second process beside the training; the run (evaluation history, kept model, final table)
-    is the one evaluated in process. (The final table cut to one cell, for time.)"""
+    is the one evaluated in process. (The final table cut to two cells, for time; the worker
+    scores the second.)"""
     import dataclasses
 
     import agents.training as tr
@@ -377,7 +378,9 @@ def test_background_evaluation_is_the_in_process_one(tmp_path, monkeypatch):
     monkeypatch.setattr(
         tr,
         "_final_suite",
-        lambda episodes: benchmark_suite(1, ["contact_mass"], ["dry"], ["straight"]),
+        lambda episodes: benchmark_suite(
+            1, ["stretched_string", "contact_mass"], ["dry"], ["straight"]
+        ),
     )
     base = load_train_config(_tiny_config(tmp_path), total_timesteps=2048)
     base = dataclasses.replace(
@@ -399,7 +402,9 @@ def test_background_evaluation_is_the_in_process_one(tmp_path, monkeypatch):
         )
         assert not (run / "eval_snapshots").exists()
     assert [h["num_timesteps"] for h in runs[True][0]] == [0, 1024, 2048]
-    assert {r["policy"] for r in runs[True][2]} == {"learned", "bosch", "ideal_slip"}
+    assert [r["policy"] for r in runs[True][2]] == ["learned"] * 2 + ["bosch"] * 2 + [
+        "ideal_slip"
+    ] * 2
     assert runs[True] == runs[False]
 
 
