@@ -4,8 +4,9 @@ Public API (see README.md and docs/architecture.md):
 
 * ``abs_gym.simulate(scenario, tyre_model, surface, controller=None, **overrides) -> Result``
 * ``abs_gym.tyre``: ``read_tir``, ``steady_state``, ``relaxation_lengths``, ``run_rig`` ...
-* the Gymnasium ids ``abs_gym/AbsBraking-v2`` (+ ``AbsBrakingStraight-v2``,
-  ``AbsBrakingTurn-v2``; the ``-v0`` ids keep the first release's plant), registered on import.
+* the Gymnasium ids ``abs_gym/AbsBraking-v3`` (+ ``AbsBrakingStraight-v3``,
+  ``AbsBrakingTurn-v3``: the learnable task as defaults; the ``-v2`` ids the same plant with
+  the env class's defaults, the ``-v1`` and ``-v0`` ids older plants), registered on import.
 """
 
 from abs_gym.errors import AbsGymError, ConfigError, SimulationError, TirFormatError

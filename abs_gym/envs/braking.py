@@ -126,7 +126,12 @@ class AbsBrakingEnv(gym.Env):
     spent with slip below -0.5 while faster than 3 m/s), ``episode_return``.
 
     ## Arguments
-    ``gymnasium.make("abs_gym/AbsBraking-v2", **kwargs)``:
+    ``gymnasium.make("abs_gym/AbsBraking-v3", **kwargs)``. The defaults below are the class's
+    (and the ``-v2`` ids'); the main id ``abs_gym/AbsBraking-v3`` registers the task that SB3's
+    PPO learns with its default hyperparameters over them (``abs_gym.envs.TASK_V3``):
+    ``action_mode="slip_target"``, ``slip_target_mid=0.1``, ``shaping=1``,
+    ``shaping_gamma=1``, ``reward_weights={"lateral": 0, "yaw": 0}``, random tyre model,
+    surface and manoeuvre, ``speed=(50/3.6, 90/3.6)``; kwargs override them.
 
     * ``action_mode``: ``"valve"`` | ``"pressure_rate"`` (= ``"continuous"``, the default) |
       ``"pressure_target"`` | ``"slip_target"`` | ``"residual"``; ``channels``: 4 | 3;
@@ -182,6 +187,11 @@ class AbsBrakingEnv(gym.Env):
     from ``self.np_random`` (``reset(seed=...)``).
 
     ## Version History
+    * v3: the main id's defaults are the learnable task (``abs_gym.envs.TASK_V3``, above);
+      the plant is v2's, and with every option given v3 is v2. ``shaping_gamma=1`` on purpose:
+      the shaping's terms of a stop sum to its weight, and per decision distance term + shaping
+      is a local signal; with the learner's 0.99 (the invariant form) default PPO did not learn
+      the snow cells (docs/training.md). The valve and pressure modes are the harder tasks.
     * v2 (2026-12-24): the contact mass's carcass damping is 0.0045 s x the carcass stiffness
       (TMeasy's xi = 0.5 estimate, configs/tyre/transient.yaml) instead of 0.002 s; the string
       models are unchanged. Same kwargs as v1; ``abs_gym/AbsBraking-v1`` etc. stay registered
