@@ -18,6 +18,8 @@ All follow the SB3 calling convention: ``reset(env=None)`` at the start of an ep
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from gymnasium import spaces
 
@@ -52,17 +54,35 @@ class _Policy:
 
 
 class BoschAbsPolicy(_Policy):
-    """The Bosch-style ABS baseline (see module docstring)."""
+    """The Bosch-style ABS baseline (see module docstring).
+
+    Without ``abs_controller`` it is the env's own ECU: at ``reset(env)`` it takes the env
+    ECU's rolling radius (calibrated for the env's tyre, ``BrakingCore.r_nominal``) and, with
+    ``radius_adaptation``, the episode's wheel-speed correction (``wheel_speed_scale``), exactly
+    as the residual mode's Bosch ABS does. A given ``abs_controller`` is used as it is.
+    """
 
     name = "bosch"
     action_mode = "valve"
 
     def __init__(self, abs_controller: BoschAbs | None = None):
         super().__init__()
+        self._own = abs_controller is not None
         self.abs = abs_controller or BoschAbs()
+        self._scale = 1.0
+
+    def _calibrate(self, core) -> None:
+        """Take the env ECU's rolling radius and the episode's wheel-speed correction."""
+        r = float(core.r_nominal)
+        if self.abs.params.r_nominal != r:
+            self.abs = BoschAbs(dataclasses.replace(self.abs.params, r_nominal=r))
+        self._scale = float(core.wheel_speed_scale[0])
 
     def reset(self, env=None) -> None:
         super().reset(env)
+        core = getattr(getattr(env, "unwrapped", None), "core", None)
+        if core is not None and not self._own:
+            self._calibrate(core)
         self.abs.reset()
         if env is not None:
             period = float(getattr(env.unwrapped, "decision_period", env.unwrapped.control_period))
@@ -74,7 +94,10 @@ class BoschAbsPolicy(_Policy):
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         sig = decode_observation(np.asarray(obs, dtype=np.float64))
-        cmd = self.abs.step(sig["wheel_omega"], sig["p_master"])
+        omega = sig["wheel_omega"]
+        if self._scale != 1.0:
+            omega = omega * self._scale
+        cmd = self.abs.step(omega, sig["p_master"])
         return _to_action(cmd, self._space_or_default()), state
 
 

@@ -60,11 +60,9 @@ def test_sensor_params_defaults_and_derived_values():
     from abs_gym.params.abs import default_bosch_abs
 
     b = default_bosch_abs()
-    assert (s.ecu_period, s.filter_cutoff, s.r_nominal) == (
-        b.ecu_period,
-        b.filter_cutoff,
-        b.r_nominal,
-    )
+    assert (s.ecu_period, s.filter_cutoff) == (b.ecu_period, b.filter_cutoff)
+    # the rolling radius is calibrated for the env's tyre (tests/test_ecu_calibration.py)
+    assert s.r_nominal is None and SensorParams().r_nominal is None
     assert SensorParams().kind == "ideal"
     assert resolve_sensor("tone_ring") == s and resolve_sensor(None) == SensorParams()
 

@@ -177,8 +177,12 @@ class AbsBrakingEnv(gym.Env):
     * ``sensor``: the wheel-speed sensors and the env's ECU, ``"ideal"`` (default: the true
       spins), ``"tone_ring"`` (48 teeth, edge timing every ECU period, seeded tooth-pitch noise)
       or a :class:`~abs_gym.params.sensors.SensorParams` (also the ECU period = default
-      ``control_period``, the 15 Hz acceleration filter, the rolling radius); every wheel-speed
-      signal above (indices 0-7, 17, 22-26) and the residual mode's Bosch ABS use its reading;
+      ``control_period``, the 15 Hz acceleration filter, the rolling radius: calibrated for
+      the env's tyre unless ``r_nominal`` is set, :mod:`abs_gym.sim.calibration`); every
+      wheel-speed signal above (indices 0-7, 17, 22-26) and the residual mode's Bosch ABS use
+      its reading;
+    * ``radius_adaptation``: the ECU learns its rolling radius in the free-rolling lead-in of
+      each episode (default False; docs/sensors.md, "ECU calibration");
     * ``faults``: faults of every episode (:class:`~abs_gym.params.sensors.FaultSpec`s or
       mappings: sensor dropout / stuck, inlet / outlet valve stuck, weak return pump; onsets
       after the brake application); docs/sensors.md;
@@ -220,6 +224,9 @@ class AbsBrakingEnv(gym.Env):
       road (a tyre on its rim or 1 m off the road, a suspension through its stop end the
       episode; a hilly road no longer does), the validity limits of rough roads, a
       ``Scenario`` as ``manoeuvre``; the batched envs re-draw a row whose reset fails.
+      Issue 26 (every result with the default tyre unchanged bit for bit): the ECU's rolling
+      radius is calibrated for a ``tyre`` other than the default (before: 0.334 m whatever the
+      tyre), ``radius_adaptation``.
     * v0: initial release; still registered (``abs_gym/AbsBraking-v0`` etc.) with the first
       release's plant as kwargs (``abs_gym.envs.PLANT_V0``).
     """

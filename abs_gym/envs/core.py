@@ -121,14 +121,24 @@ def decision_steps(decision_period: float | None, action_mode: str, period: floa
     return n_ecu
 
 
-def _bosch(abs_params) -> BoschAbs:
+def _bosch_params(abs_params):
     from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
     from abs_gym.params.loading import resolve_params
 
-    return BoschAbs(
-        resolve_params(abs_params, BoschAbsParams, default_bosch_abs, BoschAbsParams.from_yaml,
-                       "abs_params")
-    )  # fmt: skip
+    return resolve_params(abs_params, BoschAbsParams, default_bosch_abs,
+                          BoschAbsParams.from_yaml, "abs_params")  # fmt: skip
+
+
+def ecu_radius(sensor: SensorParams, tyre, vehicle) -> float:
+    """[m] the env ECU's calibrated rolling radius: ``sensor.r_nominal`` if set, else derived
+    from the tyre (:func:`abs_gym.sim.calibration.ecu_rolling_radius`; 0.334 m for the default
+    tyre). The Bosch ABS configuration's ``r_nominal`` does not set it (issue 13: the env's
+    ECU is described by its SensorParams)."""
+    from abs_gym.sim.calibration import ecu_rolling_radius
+
+    if sensor.r_nominal is not None:
+        return float(sensor.r_nominal)
+    return ecu_rolling_radius(tyre, vehicle)
 
 
 class BrakingCore:
@@ -179,6 +189,7 @@ class BrakingCore:
         faults: Any = None,
         road: Any = None,
         suite: Any = None,
+        radius_adaptation: bool = False,
     ):
         if parallel not in (None, True, False):
             raise ConfigError(f"parallel must be None (auto), True or False, got {parallel!r}")
@@ -190,7 +201,7 @@ class BrakingCore:
             slip_gain_speed=slip_gain_speed, pressure_target_max_bar=pressure_target_max_bar,
             residual_scale=residual_scale, shaping=shaping, shaping_gamma=shaping_gamma,
             max_episode_time=max_episode_time, v_stop=v_stop,
-            weights=reward_weights_of(reward_weights),
+            weights=reward_weights_of(reward_weights), radius_adaptation=radius_adaptation,
         )  # fmt: skip
         self.n = int(n_envs)
         self.parallel = (self.n >= PARALLEL_MIN_ROWS) if parallel is None else bool(parallel)
@@ -204,12 +215,21 @@ class BrakingCore:
         if suite is not None:  # draw each episode from a suite's cells (abs_gym.envs.suites)
             self.options = suite_options(self.options, suite)
         self.scenarios = manoeuvre_scenarios(turn_hand_wheel_deg, pedal_apply_time)
-        bosch = _bosch(abs_params)
+        bosch_p = _bosch_params(abs_params)
         self.batch = VehicleBatch(
             self.n, vehicle=vehicle, tyre=tyre, transient=transient, brakes=brakes,
-            controller=bosch, friction_scaling=friction_scaling, sensor=self.sensor,
+            controller=BoschAbs(bosch_p), friction_scaling=friction_scaling, sensor=self.sensor,
             **({} if dt is None else {"dt": dt}),
         )  # fmt: skip
+        #: [m] the ECU's calibrated rolling radius (:func:`ecu_radius`); the default Bosch ABS
+        #: (``abs_params`` None: the residual mode's) uses the same; a given one its own
+        self.r_nominal = ecu_radius(self.sensor, self.batch.sim.tyre, self.batch.sim.vehicle)
+        if abs_params is None and self.r_nominal != bosch_p.r_nominal:
+            bosch_p = dataclasses.replace(bosch_p, r_nominal=self.r_nominal)
+            self.batch.qa[:] = bosch_p.pack()
+        bosch = BoschAbs(bosch_p)
+        #: the parameters of the ECU's Bosch ABS (with the ECU's rolling radius)
+        self.abs_params = bosch_p
         self.dt = self.batch.dt
         # the R13-H test runs as episodes: {label: (Scenario, FrictionMap)} (their own surface)
         self.fixed_episodes = env_episodes(self.batch.sim.vehicle.a)
@@ -223,7 +243,7 @@ class BrakingCore:
             control_period=period,
             n_ecu=self.n_ecu,
             filter_cutoff=self.sensor.filter_cutoff,
-            r_nominal=self.sensor.r_nominal,
+            r_nominal=self.r_nominal,
         )
         self.cst = self.task.pack()
         self.check_roads(self.options)
@@ -557,6 +577,17 @@ class BrakingCore:
         if self.failed[i]:
             out["error"] = self.errors[i]
         return out
+
+    @property
+    def wheel_speed_scale(self) -> np.ndarray:
+        """Per row the ECU's wheel-speed correction factor of the episode (its adapted over
+        its calibrated rolling radius; 1 without ``radius_adaptation``), a copy, shape (n,)."""
+        return self.E[:, K.E_WSCALE].copy()
+
+    @property
+    def rolling_radius(self) -> np.ndarray:
+        """Per row the rolling radius [m] the ECU uses this episode (calibrated x adapted)."""
+        return self.E[:, K.E_WSCALE] * self.r_nominal
 
     @property
     def kappa_peak(self) -> np.ndarray:

@@ -61,7 +61,11 @@ E_KHAT = E_VHAT + 1  # 4 estimated longitudinal slips (from E_VHAT)
 E_ACT = E_KHAT + 4  # 4 actions in force (per wheel, in [-1, 1]; held over the decision period)
 E_PHI = E_ACT + 4  # shaping potential of the state at the last decision
 E_BOSCH = E_PHI + 1  # ABS_N_STATE: the Bosch controller of the "residual" mode
-E_N = E_BOSCH + ABS_N_STATE
+# the ECU's wheel-speed correction factor of the episode: its adapted rolling radius over the
+# calibrated one (1 without ``radius_adaptation``; set at brake application, task_reset_row)
+E_WSCALE = E_BOSCH + ABS_N_STATE
+E_WS = E_WSCALE + 1  # 4 corrected wheel speeds omega * E_WSCALE (the residual mode's Bosch input)
+E_N = E_WS + 4
 
 # ---- constants C[...] -------------------------------------------------------------------------
 C_DT = 0  # control period [s]
@@ -99,7 +103,14 @@ C_OBS_AMAX = 31  # speed estimate: largest upward correction rate [m/s^2]
 C_OBS_PFREE = 32  # speed estimate: a wheel with less caliper pressure rolls free [Pa]
 C_SLIP_MID = 33  # "slip_target": |target| of action 0 on the log scale (0: linear scale)
 C_LAT_HUBER = 34  # lateral term quadratic up to this |e_lat|/lat_scale, linear beyond (0: always)
-C_N = 35
+C_ADAPT = 35  # 1: the ECU adapts its rolling radius in the free-rolling lead-in (radius_adaptation)
+C_N = 36
+
+#: the rolling-radius adaptation: the factor it may apply at most (a production ECU's tyre
+#: tolerance compensation covers a few per cent; +-15 % also covers a temporary spare wheel), and
+#: the lowest speed at which it learns [m/s]
+ADAPT_MAX = 0.15
+ADAPT_V_MIN = 5.0
 
 # action modes (C_MODE)
 M_VALVE = 0
@@ -203,12 +214,34 @@ def _observe_row(x, rs, e, cst, obs):
 
 
 @njit(cache=True)
-def _wheel_ref(x, pv, cst, w):
+def _wheel_ref(x, pv, e, cst, w):
     """Vehicle (reference-point) longitudinal speed implied by wheel ``w`` [m/s]: its
     peripheral speed ``omega r_nom`` corrected by the yaw rate for the corner's lateral
     position (a corner at body y moves at ``U - r y``)."""
     y = pv[PV_CORNER + w * PV_CORNER_STRIDE + C_Y]
-    return x[S_WSS + w] * cst[C_R_NOM] + x[S_R] * y
+    return x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM] + x[S_R] * y
+
+
+@njit(cache=True)
+def adapted_scale(x, pv, cst):
+    """The ECU's wheel-speed correction factor learnt in the free-rolling lead-in (before the
+    brake application): the undriven front wheels' rolling radius ``(U - r y_w) / omega_w``
+    against the vehicle's reference speed (a speed signal independent of the wheel speeds, e.g.
+    satellite navigation; here the true longitudinal speed of each front corner), averaged over
+    the two, over the calibrated radius. Clipped to ``1 +- ADAPT_MAX``; 1 below
+    ``ADAPT_V_MIN`` or on a wheel reading 0. The driven rear wheels carry the lead-in's drive
+    slip, so they take the front axle's factor (one tyre size all round)."""
+    if cst[C_ADAPT] < 0.5 or x[S_U] < ADAPT_V_MIN:
+        return 1.0
+    r_sum = 0.0
+    for w in range(2):
+        om = x[S_WSS + w]
+        if om <= 0.0:
+            return 1.0
+        y = pv[PV_CORNER + w * PV_CORNER_STRIDE + C_Y]
+        r_sum += (x[S_U] - x[S_R] * y) / om
+    f = 0.5 * r_sum / cst[C_R_NOM]
+    return min(1.0 + ADAPT_MAX, max(1.0 - ADAPT_MAX, f))
 
 
 @njit(cache=True)
@@ -220,7 +253,7 @@ def _slip_estimates(x, pv, e, cst):
         vc = v - x[S_R] * y
         if vc < 1.0:
             vc = 1.0
-        k = x[S_WSS + w] * cst[C_R_NOM] / vc - 1.0
+        k = x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM] / vc - 1.0
         e[E_KHAT + w] = min(2.0, max(-2.0, k))
 
 
@@ -244,6 +277,7 @@ def task_reset_row(x, rs, e, pv, qa, cst, obs):
     e[E_D_IDEAL] = d_ideal
     e[E_DIST0] = x[S_DIST]
     e[E_T0] = x[S_T]
+    e[E_WSCALE] = adapted_scale(x, pv, cst)
     vmax = 0.0
     mode = int(cst[C_MODE])
     a0 = 1.0 if (mode == M_VALVE or mode == M_RATE) else 0.0
@@ -252,11 +286,11 @@ def task_reset_row(x, rs, e, pv, qa, cst, obs):
         lpdiff_step(s, x[S_WSS + w], cst[C_DT], cst[C_FC])
         e[E_PREV + w] = 1.0
         e[E_ACT + w] = a0
-        vmax = max(vmax, x[S_WSS + w] * cst[C_R_NOM])
+        vmax = max(vmax, x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM])
     e[E_VEST] = vmax
     # initial speed estimate: the non-driven (front) axle's mean yaw-corrected wheel speed; the
     # driven rear wheels still carry the lead-in's drive slip (+4 % on the inner rear in the turn)
-    e[E_VHAT] = max(0.5 * (_wheel_ref(x, pv, cst, 0) + _wheel_ref(x, pv, cst, 1)), 0.0)
+    e[E_VHAT] = max(0.5 * (_wheel_ref(x, pv, e, cst, 0) + _wheel_ref(x, pv, e, cst, 1)), 0.0)
     _slip_estimates(x, pv, e, cst)
     e[E_PHI] = potential(x, rs, e)
     bosch_reset(e[E_BOSCH : E_BOSCH + ABS_N_STATE], qa)
@@ -294,11 +328,13 @@ def ecu_commands(x, e, qa, cst, act, cmd):
                 c = 1.0
             cmd[w] = min(1.0, max(-1.0, c))
     else:  # M_RESIDUAL: the Bosch ABS's valve command + the bounded correction
+        for w in range(4):
+            e[E_WS + w] = x[S_WSS + w] * e[E_WSCALE]
         bosch_step(
             e[E_BOSCH : E_BOSCH + ABS_N_STATE],
             qa,
             cst[C_DT],
-            x[S_WSS : S_WSS + 4],
+            e[E_WS : E_WS + 4],
             x[O_PM],
             cmd,
         )
@@ -319,8 +355,8 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
     for w in range(4):
         s = e[E_FILT + w * LPD_N_STATE : E_FILT + (w + 1) * LPD_N_STATE]
         e[E_ALPHA + w] = lpdiff_step(s, x[S_WSS + w], dt, cst[C_FC])
-        vmax = max(vmax, x[S_WSS + w] * cst[C_R_NOM])
-        vw = _wheel_ref(x, pv, cst, w)
+        vmax = max(vmax, x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM])
+        vw = _wheel_ref(x, pv, e, cst, w)
         vref = max(vref, vw)
         if x[O_PCAL + w] < cst[C_OBS_PFREE]:
             vfree = max(vfree, vw)

@@ -131,7 +131,8 @@ class TaskParams:
     v_stop: float = 0.1  # [m/s]
     weights: RewardWeights = dataclasses.field(default_factory=RewardWeights)
     filter_cutoff: float = 15.0  # [Hz] wheel-acceleration observation (SensorParams)
-    r_nominal: float = 0.334  # [m] the ECU's rolling radius (SensorParams)
+    r_nominal: float = 0.334  # [m] the ECU's calibrated rolling radius (BrakingCore.r_nominal)
+    radius_adaptation: bool = False  # the ECU learns its rolling radius in the lead-in
     estimator: EcuEstimator = dataclasses.field(default_factory=EcuEstimator)
 
     def __post_init__(self) -> None:
@@ -179,6 +180,7 @@ class TaskParams:
             K.C_GAMMA: self.shaping_gamma,
             K.C_SLIP_VREF: self.slip_gain_speed,
             K.C_SLIP_MID: 0.0 if self.slip_target_mid is None else float(self.slip_target_mid),
+            K.C_ADAPT: 1.0 if self.radius_adaptation else 0.0,
         }
         if sorted(slots) != list(range(K.C_N)):  # pragma: no cover - layout guard
             raise RuntimeError("TaskParams.pack does not fill every kernel.C_* slot once")
@@ -189,6 +191,8 @@ class TaskParams:
 
 
 def _check_choices(t: TaskParams) -> None:
+    if not isinstance(t.radius_adaptation, bool):
+        raise ConfigError(f"radius_adaptation must be True or False, got {t.radius_adaptation!r}")
     if t.action_mode not in ACTION_MODES:
         raise ConfigError(
             f"unknown action_mode {t.action_mode!r}; valid: {', '.join(ACTION_MODES)}"

@@ -8,9 +8,10 @@ phases) and the episode's faults, so that one kernel argument carries them all.
 ``SensorParams`` is also the env's own ECU description (issue 13: the observation no longer
 reads the Bosch ABS configuration): ``ecu_period`` (the env's default control period and the
 sensor read period), ``filter_cutoff`` (the low-pass of the wheel-acceleration observation)
-and ``r_nominal`` (the rolling radius the ECU turns wheel speeds into peripheral speeds with).
+and ``r_nominal`` (the rolling radius the ECU turns wheel speeds into peripheral speeds with;
+``None``, the default: calibrated for the env's tyre, :mod:`abs_gym.sim.calibration`).
 The Bosch baseline keeps its own calibrated values (``configs/abs/bosch.yaml``); the defaults
-here are the same numbers.
+here are the same numbers, and the env's Bosch ABS takes the env ECU's rolling radius.
 """
 
 from __future__ import annotations
@@ -65,7 +66,9 @@ class SensorParams:
             period (a whole multiple of the physics step).
         filter_cutoff: -3 dB cut-off [Hz] of the low-pass on the differentiated wheel speed
             (the env's wheel-acceleration observation; the paper's 15 Hz).
-        r_nominal: rolling radius [m] the ECU uses for peripheral speeds and slip estimates.
+        r_nominal: rolling radius [m] the ECU uses for peripheral speeds and slip estimates;
+            ``None`` (default): calibrated for the tyre the env is given
+            (:func:`abs_gym.sim.calibration.ecu_rolling_radius`: 0.334 m for the default tyre).
     """
 
     kind: str = "ideal"
@@ -77,7 +80,7 @@ class SensorParams:
     pitch_error: float = 0.0
     ecu_period: float = 2.0e-3
     filter_cutoff: float = 15.0
-    r_nominal: float = 0.334
+    r_nominal: float | None = None
 
     def __post_init__(self) -> None:
         for name, valid in (
@@ -104,7 +107,8 @@ class SensorParams:
         require_range(self, "pitch_error", 0.0, 0.05)
         require_range(self, "ecu_period", 1.0e-4, 0.02, lo_open=False)
         require_range(self, "filter_cutoff", 0.1, 500.0)
-        require_range(self, "r_nominal", 0.15, 0.6)
+        if self.r_nominal is not None:
+            require_range(self, "r_nominal", 0.15, 0.6)
         if self.filter_cutoff >= 0.25 / self.ecu_period:
             raise ConfigError(
                 f"SensorParams.filter_cutoff = {self.filter_cutoff!r} Hz is too high for "

@@ -54,6 +54,26 @@ def simulate(scenario, tyre_model, surface=None, controller=None, **overrides):
         ) from None
     record_every = sim_kw.pop("record_every", 1)
     sim = Simulator(**sim_kw)
+    controller = calibrated_controller(controller, sim)
     return sim.run(
         scen, tyre_model, surface, controller, record_every=record_every, road=road, **run_kw
     )
+
+
+def calibrated_controller(controller, sim: Simulator):
+    """``"bosch"``: the default Bosch ABS with its rolling radius calibrated for the
+    simulator's tyre (:func:`abs_gym.sim.calibration.ecu_rolling_radius`; the very default
+    controller for the default tyre); anything else unchanged."""
+    if not (isinstance(controller, str) and controller.lower() == "bosch"):
+        return controller
+    import dataclasses
+
+    from abs_gym.params.abs import default_bosch_abs
+    from abs_gym.sim.calibration import ecu_rolling_radius
+    from abs_gym.sim.controllers import BoschAbs
+
+    r = ecu_rolling_radius(sim.tyre, sim.vehicle)
+    params = default_bosch_abs()
+    if r == params.r_nominal:
+        return controller
+    return BoschAbs(dataclasses.replace(params, r_nominal=r))

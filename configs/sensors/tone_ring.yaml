@@ -28,9 +28,9 @@ timeout_ms: 100.0
 # reading then carries only the timer quantisation.
 pitch_error: 0.003
 # The ECU: its period (the sensor read period, the env's default control period), the
-# observation's wheel-acceleration filter (paper section 3: 15 Hz) and its nominal rolling
-# radius (the default tyre's effective rolling radius at 4-5 kN, 0.3333-0.3338 m); the same
-# numbers as the Bosch ABS's own calibration (configs/abs/bosch.yaml).
+# observation's wheel-acceleration filter (paper section 3: 15 Hz); the same numbers as the
+# Bosch ABS's own calibration (configs/abs/bosch.yaml). The nominal rolling radius r_nominal is
+# not set: the env calibrates it for its tyre (abs_gym.sim.calibration; 0.334 m for the default
+# tyre, as before). Setting it here fixes it whatever the tyre.
 ecu_period_ms: 2.0
 filter_cutoff: 15.0
-r_nominal: 0.334

@@ -1,0 +1,180 @@
+"""The ECU's rolling-radius calibration and its online adaptation (issue 26, item 1).
+
+The test tyre ``tests/data/pac2002_205_60R15_test.tir`` is the default tyre's coefficients with
+a 205/60R15's dimensions (unloaded radius 0.3135 m instead of 0.344 m).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from abs_gym.envs import PLANT_ID
+from abs_gym.envs import kernel as K
+from abs_gym.params.abs import default_bosch_abs
+from abs_gym.params.sensors import SensorParams
+from abs_gym.params.tir import default_tyre, read_tir
+from abs_gym.params.vehicle import default_vehicle
+from abs_gym.physics import state as S
+from abs_gym.sim.api import calibrated_controller
+from abs_gym.sim.calibration import (
+    calibrated_r_nominal,
+    ecu_rolling_radius,
+    static_rolling_radius,
+)
+from abs_gym.sim.simulator import Simulator
+from agents.baselines import BoschAbsPolicy
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ROOT / "tests" / "data" / "pac2002_205_60R15_test.tir"
+SHIPPED = ROOT / "agents" / "pretrained" / "ppo_slip_published"
+STRAIGHT_DRY = {"tyre_model": "contact_mass", "surface": "dry", "manoeuvre": "straight"}
+
+
+def _env(**kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the plant id is "out of date" on purpose
+        return gym.make(PLANT_ID, **kw)
+
+
+def test_default_tyre_keeps_the_calibrated_radius_exactly():
+    """Results with the default tyre do not move: 0.334 m bit for bit, on any car."""
+    assert calibrated_r_nominal() == default_bosch_abs().r_nominal == 0.334
+    assert ecu_rolling_radius(default_tyre(), default_vehicle()) == 0.334
+    core = _env().unwrapped.core
+    assert core.r_nominal == 0.334 and core.cst[K.C_R_NOM] == 0.334
+    np.testing.assert_array_equal(core.batch.qa, default_bosch_abs().pack())
+
+
+def test_radius_follows_the_effective_rolling_radius_of_the_tyre():
+    small, default, car = read_tir(SMALL), default_tyre(), default_vehicle()
+    r = ecu_rolling_radius(small, car)
+    # the ratio of the PAC2002 effective rolling radii at the static loads (0.3041 / 0.3346)
+    ratio = static_rolling_radius(small, car) / static_rolling_radius(default, car)
+    assert r == pytest.approx(0.334 * ratio, rel=1e-12)
+    # below the unloaded radius by the static deflection (~10 mm for 2.4-2.9 kN on 210 kN/m)
+    assert 0.3135 - 0.012 < r < 0.3135 - 0.008
+    # within 0.3 % of the small tyre's own effective radius at the static loads (the default
+    # calibration's offset, 0.334 against 0.33464 m)
+    assert r == pytest.approx(static_rolling_radius(small, car), rel=3e-3)
+
+
+def test_env_ecu_and_its_bosch_take_the_tyres_radius_unless_set():
+    core = _env(tyre=str(SMALL)).unwrapped.core
+    r = ecu_rolling_radius(read_tir(SMALL), default_vehicle())
+    assert core.r_nominal == r and core.cst[K.C_R_NOM] == r
+    assert core.abs_params.r_nominal == r and core.batch.qa[2] == default_bosch_abs().pack()[2]
+    from abs_gym.physics.abs_bosch import QA_R_NOM
+
+    assert core.batch.qa[QA_R_NOM] == r
+    # set by the user: kept whatever the tyre
+    core = _env(tyre=str(SMALL), sensor=SensorParams(r_nominal=0.32)).unwrapped.core
+    assert core.r_nominal == 0.32 and core.batch.qa[QA_R_NOM] == 0.32
+    # a given Bosch configuration keeps its own radius; the ECU's observation is the sensor's
+    qp = dataclasses.replace(default_bosch_abs(), r_nominal=0.31)
+    core = _env(tyre=str(SMALL), abs_params=qp).unwrapped.core
+    assert core.r_nominal == r and core.batch.qa[QA_R_NOM] == 0.31
+
+
+def test_bosch_baseline_uses_the_envs_calibration():
+    env = _env(tyre=str(SMALL), action_mode="valve", decision_period=None)
+    env.reset(seed=0, options=STRAIGHT_DRY)
+    pol = BoschAbsPolicy()
+    pol.reset(env)
+    assert pol.abs.params.r_nominal == env.unwrapped.core.r_nominal < 0.31
+    # the simulator's closed loop too
+    sim = Simulator(tyre=str(SMALL))
+    assert calibrated_controller("bosch", sim).params.r_nominal == env.unwrapped.core.r_nominal
+    assert calibrated_controller("bosch", Simulator()) == "bosch"  # default tyre: unchanged
+
+
+def _brake_application(**kw):
+    env = _env(tyre=str(SMALL), **kw)
+    obs, _ = env.reset(seed=0, options=STRAIGHT_DRY)
+    core = env.unwrapped.core
+    return core, obs, core.batch.X[0]
+
+
+def test_radius_adaptation_learns_the_fitted_tyre_in_the_lead_in():
+    """An ECU left at the big tyre's 0.334 m on the small tyre: without adaptation its fused
+    speed estimate is ~10 % high at brake application, with it within 0.3 % of the truth."""
+    wrong = SensorParams(r_nominal=0.334)
+    core, obs, x = _brake_application(sensor=wrong)
+    assert core.wheel_speed_scale[0] == 1.0
+    v_true = x[S.S_U]
+    v_est = core.E[0, K.E_VHAT]
+    assert v_est / v_true - 1 > 0.08
+    core, obs, x = _brake_application(sensor=wrong, radius_adaptation=True)
+    r = core.rolling_radius[0]
+    # the front wheels' free-rolling radius U / omega (straight: no yaw term)
+    r_free = x[S.S_U] / x[S.S_WSS]
+    assert r == pytest.approx(r_free, rel=1e-9)
+    # and that is the tyre's effective rolling radius at its load, within 0.5 %
+    assert r == pytest.approx(static_rolling_radius(read_tir(SMALL), default_vehicle()), rel=5e-3)
+    assert core.E[0, K.E_VHAT] == pytest.approx(v_true, rel=3e-3)
+    # the correction is clipped: a radius off by more than ADAPT_MAX is not learnt in full
+    core, _, _ = _brake_application(sensor=SensorParams(r_nominal=0.45), radius_adaptation=True)
+    assert core.wheel_speed_scale[0] == pytest.approx(1.0 - K.ADAPT_MAX)
+
+
+def test_radius_adaptation_is_bitwise_off_by_default():
+    """Adaptation off: factor exactly 1, the same trajectory bit for bit as before."""
+    a = _env(action_mode="valve")
+    b = _env(action_mode="valve", radius_adaptation=False)
+    for env in (a, b):
+        env.reset(seed=1, options=STRAIGHT_DRY)
+    for _ in range(50):
+        oa = a.step(np.full(4, 2))[0]
+        ob = b.step(np.full(4, 2))[0]
+    np.testing.assert_array_equal(oa, ob)
+    assert a.unwrapped.core.wheel_speed_scale[0] == 1.0
+
+
+def _distance(policy, env, surface):
+    obs, _ = env.reset(seed=1000, options=STRAIGHT_DRY | {"surface": surface})
+    policy.reset(env)
+    while True:
+        a, _ = policy.predict(obs)
+        obs, _, te, tr, info = env.step(a)
+        if te or tr:
+            return info["braking_distance_m"]
+
+
+@pytest.mark.parametrize("surface", ["dry", "wet"])
+def test_tyre_size_change_moves_the_shipped_policy_no_more_than_the_physics(surface):
+    """The issue's case: the shipped policy on a smaller tyre stopped in 57.3 / 72.8 m against
+    Bosch's 25.8 / 42.6 m with the uncalibrated ECU. Calibrated, its distance moves by no more
+    than the Bosch ABS's does (the physics of the smaller tyre), and it stays shorter than Bosch."""
+    pytest.importorskip("stable_baselines3")
+    from agents.evaluate import resolve_policy
+
+    pol = resolve_policy(str(SHIPPED))
+    out = {}
+    for label, kw in (
+        ("default", {}),
+        ("small", {"tyre": str(SMALL)}),
+        ("uncalibrated", {"tyre": str(SMALL), "sensor": SensorParams(r_nominal=0.334)}),
+        (
+            "adapted",
+            {
+                "tyre": str(SMALL),
+                "sensor": SensorParams(r_nominal=0.334),
+                "radius_adaptation": True,
+            },
+        ),
+    ):
+        env = _env(**pol.env_kwargs, **kw)
+        benv = _env(action_mode="valve", **kw)
+        out[label] = (_distance(pol, env, surface), _distance(BoschAbsPolicy(), benv, surface))
+    (d0, b0), (d1, b1) = out["default"], out["small"]
+    assert d1 < b1  # still shorter than Bosch on the small tyre
+    assert abs(d1 / d0 - 1) <= max(abs(b1 / b0 - 1), 0.01)
+    # the uncalibrated ECU: the failure of the issue (> 1.5 x Bosch)
+    assert out["uncalibrated"][0] > 1.5 * b1
+    # the adapting ECU recovers the calibrated result within 1 %
+    assert out["adapted"][0] == pytest.approx(d1, rel=0.01)
