@@ -11,6 +11,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 from agents.config import TrainConfig
 from agents.evaluate import SB3Policy, benchmark_suite, evaluate_policy, summarise
+from agents.policy_io import find_policy_io
 from agents.run_files import save_model
 from agents.scores import CRITERION_KEYS, entry_score, validation_scores
 
@@ -92,7 +93,8 @@ class BoschEvalCallback(BaseCallback):
         n = int(self.num_timesteps)
         if self.evaluator is None:
             self._bosch_rows()
-            pol = SB3Policy(self.model, self.model.get_env(), io=cfg.io)
+            io = find_policy_io(self.model.get_env()) or cfg.io  # with its action semantics
+            pol = SB3Policy(self.model, self.model.get_env(), io=io)
             self._record(n, evaluate_policy(pol, self.suite, env_kwargs=ekw), None)
             return
         snapshot = self.run_dir / "eval_snapshots" / f"{n}_steps"

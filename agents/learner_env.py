@@ -3,6 +3,7 @@ and the training-only reward shaping (:class:`LearnerVecEnv`), then VecNormalize
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -69,7 +70,8 @@ class LearnerVecEnv(VecEnvWrapper):
         obs_space = spaces.Box(-bound, bound, (n,), np.float64)
         super().__init__(venv, observation_space=obs_space, action_space=venv.action_space)
         self.core = base_core(venv)
-        self.io = io
+        # the record of what the action and the observation mean, saved with the model
+        self.io = dataclasses.replace(io, semantics=self.core.action_semantics())
         self.shaping = float(shaping)
         self.slip_tracking = float(slip_tracking)
         self.slip_scale = float(slip_scale)

@@ -58,6 +58,12 @@ class PolicyIO:
       accelerometer can. Accelerometer + wheel speeds are what an ESC unit has.
     * ``r_nominal``: the rolling radius [m] the features turn wheel speeds into peripheral
       speeds with; default the ECU's (:func:`default_r_nominal`).
+    * ``semantics``: what the action and observation of the env it was trained in meant
+      (:meth:`abs_gym.envs.core.BrakingCore.action_semantics`: action mode, channels, control
+      and decision period, the mode's inner-loop settings, the observation layout); recorded by
+      the training env (:class:`agents.learner_env.LearnerVecEnv`) and checked whenever the
+      policy acts in an env (:class:`agents.sb3_policy.SB3Policy`). Empty: saved before the
+      record existed.
 
     The observer is the only state (one speed per episode); the network itself is an MLP.
     """
@@ -71,6 +77,7 @@ class PolicyIO:
     dt: float = 0.002  # [s] control period (observer step)
     env: Mapping = dataclasses.field(default_factory=dict)  # POLICY_ENV_KEYS of the env
     r_nominal: float = dataclasses.field(default_factory=default_r_nominal)  # [m]
+    semantics: Mapping = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         if not 0 < self.p_mid < P_REF:
@@ -143,6 +150,7 @@ class PolicyIO:
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["env"] = dict(self.env)
+        d["semantics"] = dict(self.semantics)
         return d
 
 

@@ -2,17 +2,41 @@
 
 stable_baselines3 (and with it torch) is imported inside the functions: evaluating the
 built-in policies (``bosch``, ``no_abs``, ``ideal_slip``) does not need it.
+
+A policy knows its env (issue 26, item 4): the :class:`PolicyIO` saved with it records what the
+action and the observation of its training env meant (``semantics``,
+:meth:`abs_gym.envs.core.BrakingCore.action_semantics`). :meth:`SB3Policy.reset` with an env
+whose semantics differ raises a :class:`ConfigError` naming every difference;
+:meth:`SB3Policy.make_env` builds the env it was trained for (plus overrides of the episode
+options). A policy saved before the record existed: its semantics are derived from its saved
+env kwargs, with a warning.
 """
 
 from __future__ import annotations
 
 import pickle
+import warnings
 from pathlib import Path
 
 from gymnasium import spaces
 
 from abs_gym.errors import ConfigError
 from agents.policy_io import PolicyIO, load_policy_io
+
+
+def env_semantics(env_kwargs: dict) -> dict:
+    """The action semantics of the env built from ``env_kwargs`` (on the plant id's defaults,
+    as :func:`agents.evaluate.make_eval_env` builds it)."""
+    from abs_gym.envs.core import BrakingCore
+
+    kw = {k: v for k, v in env_kwargs.items() if k not in ("parallel",)}
+    return BrakingCore(1, **kw).action_semantics()
+
+
+def _env_of(env):
+    """The env's object with ``action_semantics`` (through wrappers), or None."""
+    u = getattr(env, "unwrapped", env)
+    return u if hasattr(u, "action_semantics") else None
 
 
 class SB3Policy:
@@ -28,6 +52,23 @@ class SB3Policy:
         self.action_mode = "continuous" if isinstance(model.action_space, spaces.Box) else "valve"
         #: env kwargs the policy was trained with (action mode, decision period, ...)
         self.env_kwargs = dict(self.io.env) or {"action_mode": self.action_mode}
+        #: what its action and observation meant in training (``PolicyIO.semantics``; derived
+        #: from its env kwargs for a policy saved before the record, None for a bare model)
+        self.semantics = dict(self.io.semantics) or None
+        if self.semantics is None and self.io.env:
+            warnings.warn(
+                f"policy {name!r} has no record of its action semantics (policy_io.json "
+                "'semantics': saved before the record existed); derived from its env kwargs "
+                f"{dict(self.io.env)} on the current env defaults",
+                stacklevel=2,
+            )
+            self.semantics = env_semantics(self.env_kwargs)
+        elif self.semantics is None:
+            warnings.warn(
+                f"policy {name!r} records neither its env kwargs nor its action semantics: it is "
+                "run in any env with a matching action space, unchecked",
+                stacklevel=2,
+            )
         self._box = isinstance(model.action_space, spaces.Box)
         self.vecnorm = None
         self._vhat = None
@@ -37,8 +78,44 @@ class SB3Policy:
                 v = getattr(v, "venv", None)
             self.vecnorm = v
 
+    def check_env(self, env) -> None:
+        """ConfigError naming every difference between the env's action semantics and the
+        ones this policy was trained with (nothing to check: no record, or an env without
+        ``action_semantics``)."""
+        u = _env_of(env)
+        if self.semantics is None or u is None:
+            return
+        diff = _differences(self.semantics, u.action_semantics(), self.io, self.vecnorm)
+        if diff:
+            raise ConfigError(
+                f"policy {self.name!r} was trained in an env whose action / observation meant "
+                f"something else: {'; '.join(diff)}. Build its env with policy.make_env(...) "
+                f"or pass its env kwargs {self.env_kwargs}"
+            )
+
+    def make_env(self, env_id: str | None = None, **overrides):
+        """The single env this policy was trained for: ``env_id`` (default the plant id,
+        ``abs_gym.envs.PLANT_ID``, as the benchmark builds it) with the policy's env kwargs and
+        ``overrides`` (tyre model, surface, speed, tyre, sensor, ...). An override that changes
+        what the action or the observation means raises ConfigError naming it."""
+        import gymnasium as gym
+
+        from abs_gym.envs import PLANT_ID
+
+        kw = {**self.env_kwargs, **overrides}
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=".*out of date.*")
+            env = gym.make(env_id or PLANT_ID, **kw)
+        self.check_env(env)
+        return env
+
     def reset(self, env=None) -> None:
         self._vhat = None  # the PolicyIO speed observer (if any) starts with each episode
+        if env is not None:
+            u = _env_of(env)
+            if u is not None and u is not getattr(self, "_checked", None):
+                self.check_env(env)
+                self._checked = u  # checked once per env object
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         vhat = None
@@ -55,6 +132,21 @@ class SB3Policy:
         if self._box:
             action = self.io.act(action, obs)
         return action, state
+
+
+def _differences(recorded: dict, actual: dict, io: PolicyIO, vecnorm) -> list[str]:
+    from abs_gym.envs.core import semantics_differences
+
+    out = semantics_differences(recorded, actual)
+    if vecnorm is not None and getattr(vecnorm, "obs_rms", None) is not None:
+        n_in = io.n_obs(int(actual.get("observation_size", 0)))
+        shape = getattr(vecnorm.obs_rms, "mean", None)
+        if shape is not None and n_in != shape.shape[0]:
+            out.append(
+                f"normalisation: its VecNormalize statistics are for {shape.shape[0]} inputs, "
+                f"this env gives {n_in}"
+            )
+    return out
 
 
 def load_model(model_file: Path):

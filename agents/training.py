@@ -67,7 +67,14 @@ from agents.evaluate import (
     write_scores,
 )
 from agents.learner_env import LearnerVecEnv, make_learner_vec_env, make_train_env
-from agents.policy_io import ACTION_PARAMS, P_BAND, P_REF, PolicyIO, load_policy_io
+from agents.policy_io import (
+    ACTION_PARAMS,
+    P_BAND,
+    P_REF,
+    PolicyIO,
+    find_policy_io,
+    load_policy_io,
+)
 from agents.run_files import find_vecnormalize, run_folder_of, save_model
 
 __all__ = [
@@ -265,7 +272,7 @@ def train(
     else:
         venv, model, pre_steps = _new_model(cfg, run_dir, device, log)
         done = 0
-    io = cfg.io
+    io = find_policy_io(venv) or cfg.io  # with the training env's action semantics
     (run_dir / "checkpoints").mkdir(exist_ok=True)
     (run_dir / "checkpoints" / "policy_io.json").write_text(json.dumps(io.to_dict()))
     remaining = int(cfg.total_timesteps) - done

@@ -20,7 +20,7 @@ import yaml
 from abs_gym.errors import ConfigError
 from agents.config import POLICY_ENV_KEYS
 from agents.policy_io import PolicyIO
-from agents.sb3_policy import SB3Policy, load_model, load_vecnormalize
+from agents.sb3_policy import SB3Policy, env_semantics, load_model, load_vecnormalize
 
 
 class _ZooArgsLoader(yaml.SafeLoader):
@@ -83,9 +83,7 @@ def load_zoo_policy(path: str | Path, name: str | None = None) -> SB3Policy:
         )
     model = load_model(model_file)
     vecnorm = load_vecnormalize(env_dir / "vecnormalize.pkl")
-    io = PolicyIO(
-        slip_features=False,
-        action="rate",
-        env={k: v for k, v in kw.items() if k in POLICY_ENV_KEYS or k == "action_mode"},
-    )
+    env = {k: v for k, v in kw.items() if k in POLICY_ENV_KEYS or k == "action_mode"}
+    # the Zoo saves the id and its env kwargs: the action semantics follow from them
+    io = PolicyIO(slip_features=False, action="rate", env=env, semantics=env_semantics(env))
     return SB3Policy(model, vecnorm, name=name or f"zoo_{model_file.stem}", io=io)

@@ -36,6 +36,7 @@ from abs_gym.envs.sb3 import to_sb3
 from agents.config import POLICY_ENV_KEYS
 from agents.evaluate import SB3Policy, benchmark_suite, evaluate_policy
 from agents.policy_io import PolicyIO
+from agents.sb3_policy import env_semantics
 from agents.training import set_torch_threads
 
 SURFACES = ("dry", "wet", "snow")
@@ -53,7 +54,7 @@ def policy_env_kwargs(venv_core) -> dict:
 
 def score(model, env_kw: dict) -> list[dict]:
     """The 18 test cells (seed 1000, 70 km/h) of ``model`` (deterministic)."""
-    io = PolicyIO(slip_features=False, action="rate", env=env_kw)
+    io = PolicyIO(slip_features=False, action="rate", env=env_kw, semantics=env_semantics(env_kw))
     pol = SB3Policy(model, None, name="default_ppo", io=io)
     return evaluate_policy(pol, benchmark_suite(1))
 

@@ -23,7 +23,7 @@ def _distances(model, venv) -> list[float]:
     core = venv.core
     env = {"action_mode": core.action_mode, "decision_period": core.decision_period,
            "slip_target_mid": core.task.slip_target_mid}  # fmt: skip
-    io = PolicyIO(slip_features=False, action="rate", env=env)
+    io = PolicyIO(slip_features=False, action="rate", env=env, semantics=core.action_semantics())
     rows = evaluate_policy(SB3Policy(model, None, io=io), CELLS)  # deterministic actions
     return [r["braking_distance_m"] for r in rows]
 

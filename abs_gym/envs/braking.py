@@ -263,6 +263,10 @@ class AbsBrakingEnv(gym.Env):
         """Privileged truth (speed, slips, peak slips, loads, mu, path errors)."""
         return self.core.truth(0)
 
+    def action_semantics(self) -> dict[str, Any]:
+        """What the action and observation mean (:meth:`BrakingCore.action_semantics`)."""
+        return self.core.action_semantics()
+
     # ---- gymnasium API ----
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

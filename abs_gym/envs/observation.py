@@ -42,6 +42,10 @@ from __future__ import annotations
 
 import numpy as np
 
+#: version of the observation layout above: bumped when an index's meaning or scale changes
+#: (a saved policy records it, ``BrakingCore.action_semantics``)
+OBS_LAYOUT_VERSION = 1
+
 OBS_BOUND = 8.0
 
 O_OMEGA = 0
