@@ -35,11 +35,11 @@ def run(tyre, r_nominal, surfaces, manoeuvres, tyre_models, policies, extra=None
     suite = benchmark_suite(1, tyre_models, surfaces, manoeuvres)
     out = {}
     for name in policies:
-        if name == "bosch":
-            pol = BoschAbsPolicy()  # the env ECU's radius (and correction) at each reset
+        if name == "bosch":  # valve mode, the env ECU's radius (and correction) at each reset
+            pol, ekw = BoschAbsPolicy(), {**kw, "action_mode": "valve"}
         else:
-            pol = resolve_policy(SHIPPED)
-        for row in evaluate_policy(pol, suite, env_kwargs=kw):
+            pol, ekw = resolve_policy(SHIPPED), kw
+        for row in evaluate_policy(pol, suite, env_kwargs=ekw):
             key = (row["tyre_model"], row["surface"], row["manoeuvre"], name)
             out[key] = (row["braking_distance_m"], row["max_lateral_deviation_m"])
     return out
