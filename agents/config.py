@@ -34,6 +34,7 @@ POLICY_ENV_KEYS = (
     "slip_gain_speed",
     "pressure_target_max_bar",
     "residual_scale",
+    "residual_modulator",
 )
 
 

@@ -11,6 +11,7 @@ from abs_gym.envs import observation as ob
 from abs_gym.envs.braking import AbsBrakingEnv
 from abs_gym.envs.vector import AbsBrakingVectorEnv
 from abs_gym.errors import ConfigError
+from abs_gym.params.sensors import SensorParams
 from abs_gym.physics import state as S
 
 BOX_MODES = ("pressure_rate", "pressure_target", "slip_target", "residual", "continuous")
@@ -79,22 +80,93 @@ def test_zero_action_pressure_target_tracks_the_mid_pressure():
     np.testing.assert_allclose(p, 80.0e5, atol=1.0e5)
 
 
-def test_zero_action_residual_is_the_bosch_abs():
-    """residual 0 = the Bosch ABS's command (through the proportional modulator, without the
-    solenoid delays): the stop is within 2 % of the Bosch policy's in valve mode."""
+def _bosch_and_zero_residual(opts, seed=1000, **kw):
+    """Step the Bosch policy (valve mode) and the residual mode with a = 0, both every ECU
+    period, side by side; yield both envs' full states after each step."""
+    from agents.baselines import BoschAbsPolicy
+
+    valve = AbsBrakingEnv(action_mode="valve", **kw)
+    res = AbsBrakingEnv(action_mode="residual", decision_period=0.002, **kw)
+    obs, _ = valve.reset(seed=seed, options=opts)
+    res.reset(seed=seed, options=opts)
+    pol = BoschAbsPolicy()
+    pol.reset(valve)
+    zero = np.zeros(4, np.float32)
+    while True:
+        obs, _, te, tr, info = valve.step(pol.predict(obs)[0])
+        _, _, te_r, tr_r, info_r = res.step(zero)
+        yield valve.core.batch.X[0].copy(), res.core.batch.X[0].copy(), info, info_r
+        assert (te, tr) == (te_r, tr_r)
+        if te or tr:
+            return
+
+
+@pytest.mark.parametrize(
+    "opts, kw",
+    [
+        ({"tyre_model": "contact_mass", "surface": "dry", "manoeuvre": "straight"}, {}),
+        # the issue's case: up to 7 % apart on low friction through the pressure-rate path
+        ({"tyre_model": "stretched_string", "surface": "snow", "manoeuvre": "turn"}, {}),
+        ({"tyre_model": "modified_string", "surface": "wet", "manoeuvre": "straight",
+          "speed": 120 / 3.6}, {}),
+        # tone-ring noise, and the ECU's adapted rolling radius in both Bosch ABSs
+        ({"tyre_model": "contact_mass", "surface": "wet", "manoeuvre": "turn"},
+         {"sensor": SensorParams.tone_ring(r_nominal=0.32), "radius_adaptation": True}),
+    ],
+)  # fmt: skip
+def test_zero_action_residual_is_the_bosch_abs_bit_for_bit(opts, kw):
+    """residual 0 = the Bosch ABS (valve command on the valve modulator): the whole state
+    trajectory equals the Bosch baseline's in valve mode, every ECU period, bit for bit."""
+    steps = list(_bosch_and_zero_residual(opts, **kw))
+    for xv, xr, _, _ in steps:
+        np.testing.assert_array_equal(xv, xr)
+    assert len(steps) > 500  # a whole stop (> 1 s of 2 ms periods)
+    info, info_r = steps[-1][2:]
+    assert info["braking_distance_m"] == info_r["braking_distance_m"]
+
+
+def test_zero_action_residual_default_decision_period_is_the_bosch_distance():
+    """With the default 10 ms decision period the stop is the same one (the Bosch ABS runs
+    every ECU period inside the decision)."""
     from agents.evaluate import benchmark_suite, evaluate_policy
 
-    suite = benchmark_suite(1, ["contact_mass"], ["dry", "wet"], ["straight"])
-    bosch = evaluate_policy("bosch", suite, env_kwargs={"action_mode": "valve"})
-    env = AbsBrakingEnv(action_mode="residual", tyre_model="contact_mass", manoeuvre="straight")
-    for surface, ref in zip(("dry", "wet"), bosch, strict=True):
-        env.reset(seed=suite[0].seed, options={"surface": surface})
-        while True:
-            _, _, te, tr, info = env.step(np.zeros(4, np.float32))
-            if te or tr:
-                break
-        d = info["braking_distance_m"]
-        assert abs(d / ref["braking_distance_m"] - 1.0) < 0.02, (surface, d, ref)
+    suite = benchmark_suite(1, ["contact_mass"], ["snow"], ["turn"])
+    bosch = evaluate_policy("bosch", suite, env_kwargs={"action_mode": "valve"})[0]
+    env = AbsBrakingEnv(action_mode="residual", tyre_model="contact_mass", manoeuvre="turn")
+    env.reset(seed=suite[0].seed, options={"surface": "snow"})
+    while True:
+        _, _, te, tr, info = env.step(np.zeros(4, np.float32))
+        if te or tr:
+            break
+    assert info["braking_distance_m"] == bosch["braking_distance_m"]
+
+
+def test_residual_rate_modulator_is_the_previous_path_and_corrections_act():
+    """``residual_modulator="rate"``: the sum as a pressure rate (the behaviour before issue 26,
+    a = 0 several per cent from Bosch on snow); ``"valve"``: a correction of at least 0.5 moves
+    the valve command by one step (hold instead of apply keeps the pressure)."""
+    opts = {"tyre_model": "contact_mass", "surface": "snow", "manoeuvre": "turn"}
+    env = AbsBrakingEnv(action_mode="residual", residual_modulator="rate", **opts)
+    assert env.core.cmd_mode == 1
+    env.reset(seed=1000)
+    while True:
+        _, _, te, tr, info = env.step(np.zeros(4, np.float32))
+        if te or tr:
+            break
+    # docs: 87.28 m against the valve-mode Bosch ABS's 93.30 m
+    assert info["braking_distance_m"] == pytest.approx(87.284, rel=1e-3)
+    env = AbsBrakingEnv(action_mode="residual", **opts)
+    assert env.core.cmd_mode == 0
+    p = {}
+    for a in (0.0, -0.6):  # Bosch applies in the first 50 ms; -0.6 turns that into hold
+        env.reset(seed=1000)
+        for _ in range(5):
+            env.step(np.full(4, a, np.float32))
+        p[a] = env.core.batch.X[0, S.O_PCAL : S.O_PCAL + 4].copy()
+    assert p[0.0].min() > 15e5  # applied: ~20 bar after 50 ms of the pedal ramp
+    assert p[-0.6].max() < 3e5  # held from the first ECU period on (3 ms valve delay)
+    with pytest.raises(ConfigError, match="unknown residual_modulator"):
+        AbsBrakingEnv(action_mode="residual", residual_modulator="pwm")
 
 
 def test_residual_needs_the_ecu_period():

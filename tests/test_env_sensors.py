@@ -39,7 +39,10 @@ def test_core_constants_are_the_task_params():
     core = BrakingCore(1, action_mode="residual", reward_weights={"lock": 0.25})
     np.testing.assert_array_equal(core.cst, core.task.pack())
     assert core.weights.lock == 0.25 and core.task.n_ecu == 5
-    assert core.cmd_mode == 1 and core.action_mode == "residual"
+    # the residual mode's Bosch command goes to the valve modulator (issue 26: a = 0 is Bosch)
+    assert core.cmd_mode == 0 and core.action_mode == "residual"
+    rate = BrakingCore(1, action_mode="residual", residual_modulator="rate")
+    assert rate.cmd_mode == 1 and rate.cst[K.C_RES_VALVE] == 0.0 and core.cst[K.C_RES_VALVE] == 1
 
 
 def test_observation_filter_is_the_envs_not_the_bosch_config():

@@ -38,7 +38,7 @@ class AbsBrakingEnv(gym.Env):
     | ``"pressure_rate"`` (alias ``"continuous"``) | -1 full release .. +1 full apply | hold the pressure | commanded caliper pressure rate as a fraction of the orifice limit (a proportional valve, lag ``tau_continuous``) |
     | ``"pressure_target"`` | target ``p* = p_max (a + 1)/2``, ``p_max = pressure_target_max_bar`` (160 bar) | ``p* = 80 bar`` | the modulator tracks ``p*`` on the measured caliper pressure: rate command ``clip((p* - p)/4 bar, -1, 1)``; never above the master pressure |
     | ``"slip_target"`` | target slip ``k* = -slip_target_max (a + 1)/2`` (linear, 0 .. -0.25); with ``slip_target_mid=m``: ``k* = -m (slip_target_max/m)^a`` (log scale) | ``k* = -0.125`` (log: ``-m``) | an inner wheel-slip loop drives each wheel to ``k*``: rate command ``clip(slip_gain min(1, v_hat/slip_gain_speed) (k - k*), -1, 1)`` (gain 10 per unit slip, falling below 20 m/s because the slip dynamics speed up as 1/v), full apply below 7 km/h; ``k`` is the ECU's slip estimate (``slip_source="estimate"``, default) or the true slip (``"true"``, idealised studies) |
-    | ``"residual"`` | correction ``u = clip(c_Bosch + residual_scale a, -1, 1)`` | the Bosch ABS's command | the paper's 8-phase ABS (its own speed estimate, abs_bosch.py) runs in the kernel; its valve command -1/0/+1 plus the bounded learned correction is sent as a pressure rate (no solenoid delays, so a = 0 brakes within 2 % of the valve-mode Bosch baseline) |
+    | ``"residual"`` | correction: valve command ``round(c_Bosch + residual_scale a)`` in -1/0/+1 (``residual_modulator="valve"``, default), or pressure rate ``clip(c_Bosch + residual_scale a, -1, 1)`` (``"rate"``) | the Bosch ABS, bit for bit (``"valve"``) | the paper's 8-phase ABS (its own speed estimate, abs_bosch.py) runs in the kernel every ECU period; ``"valve"``: the sum, rounded (ties away from 0), drives the valve modulator as the Bosch baseline does, so a = 0 is the baseline's trajectory bit for bit and a correction of 0.5 or more moves the valve state by one step; ``"rate"`` (the mode before issue 26): the sum as a pressure rate without solenoid delays, a = 0 up to 7 % from the baseline |
 
     ``channels=4``: FL, FR, RL, RR; ``channels=3``: FL, FR and one rear channel driving both rear
     wheels (select-low hardware). The driver demands full braking (120 bar); no mode brakes
@@ -139,8 +139,8 @@ class AbsBrakingEnv(gym.Env):
       ``"pressure_target"`` | ``"slip_target"`` | ``"residual"``; ``channels``: 4 | 3;
     * ``decision_period`` [s]; ``slip_source`` (``"estimate"`` | ``"true"``),
       ``slip_target_max`` (0.25), ``slip_target_mid`` (None: linear scale), ``slip_gain`` (10),
-      ``slip_gain_speed`` (20 m/s), ``pressure_target_max_bar`` (160), ``residual_scale`` (1);
-      ``shaping`` (0), ``shaping_gamma`` (0.99): see the tables above;
+      ``slip_gain_speed`` (20 m/s), ``pressure_target_max_bar`` (160), ``residual_scale`` (1),
+      ``residual_modulator`` (``"valve"`` | ``"rate"``); ``shaping`` (0), ``shaping_gamma`` (0.99): see the tables above;
     * ``tyre_model``: ``"stretched_string"`` | ``"modified_string"`` | ``"contact_mass"`` |
       ``"random"`` | a list of names (drawn per episode);
     * ``surface``: ``"dry"`` | ``"wet"`` | ``"snow"`` | ``"random"`` | a list | a friction
@@ -226,7 +226,10 @@ class AbsBrakingEnv(gym.Env):
       ``Scenario`` as ``manoeuvre``; the batched envs re-draw a row whose reset fails.
       Issue 26 (every result with the default tyre unchanged bit for bit): the ECU's rolling
       radius is calibrated for a ``tyre`` other than the default (before: 0.334 m whatever the
-      tyre), ``radius_adaptation``.
+      tyre), ``radius_adaptation``. The residual mode sends its command to the valve
+      modulator (``residual_modulator="valve"``: a = 0 is the Bosch ABS bit for bit; before,
+      and with ``"rate"``, the sum went to the pressure-rate modulator: up to 7 % from the
+      baseline); every other mode unchanged.
     * v0: initial release; still registered (``abs_gym/AbsBraking-v0`` etc.) with the first
       release's plant as kwargs (``abs_gym.envs.PLANT_V0``).
     """

@@ -191,6 +191,7 @@ class BrakingCore:
         slip_gain_speed: float = 20.0,
         pressure_target_max_bar: float = 160.0,
         residual_scale: float = 1.0,
+        residual_modulator: str = "valve",
         shaping: float = 0.0,
         shaping_gamma: float = 0.99,
         privileged: bool = False,
@@ -221,7 +222,8 @@ class BrakingCore:
             slip_source=slip_source, slip_target_max=slip_target_max,
             slip_target_mid=slip_target_mid, slip_gain=slip_gain,
             slip_gain_speed=slip_gain_speed, pressure_target_max_bar=pressure_target_max_bar,
-            residual_scale=residual_scale, shaping=shaping, shaping_gamma=shaping_gamma,
+            residual_scale=residual_scale, residual_modulator=residual_modulator,
+            shaping=shaping, shaping_gamma=shaping_gamma,
             max_episode_time=max_episode_time, v_stop=v_stop,
             weights=reward_weights_of(reward_weights), radius_adaptation=radius_adaptation,
         )  # fmt: skip
@@ -351,8 +353,13 @@ class BrakingCore:
 
     @property
     def cmd_mode(self) -> int:
-        """Modulator mode of the commands: 0 valve, 1 continuous (every other mode)."""
-        return 0 if self.action_mode == "valve" else 1
+        """Modulator mode of the commands: 0 valve (the valve mode, the residual mode with
+        ``residual_modulator="valve"``), 1 continuous (every other mode)."""
+        if self.action_mode == "valve":
+            return 0
+        if self.action_mode == "residual" and self.task.residual_modulator == "valve":
+            return 0
+        return 1
 
     # ---- what the action and the observation mean ------------------------------------------
 
@@ -387,6 +394,7 @@ class BrakingCore:
             out["pressure_target_max_bar"] = float(t.pressure_target_max_bar)
         elif mode == "residual":
             out["residual_scale"] = float(t.residual_scale)
+            out["residual_modulator"] = t.residual_modulator
         return out
 
     # ---- spaces ----------------------------------------------------------------------------

@@ -104,7 +104,8 @@ C_OBS_PFREE = 32  # speed estimate: a wheel with less caliper pressure rolls fre
 C_SLIP_MID = 33  # "slip_target": |target| of action 0 on the log scale (0: linear scale)
 C_LAT_HUBER = 34  # lateral term quadratic up to this |e_lat|/lat_scale, linear beyond (0: always)
 C_ADAPT = 35  # 1: the ECU adapts its rolling radius in the free-rolling lead-in (radius_adaptation)
-C_N = 36
+C_RES_VALVE = 36  # "residual": 1 = the sum is a valve command on the valve modulator (0: a rate)
+C_N = 37
 
 #: the rolling-radius adaptation: the factor it may apply at most (a production ECU's tyre
 #: tolerance compensation covers a few per cent; +-15 % also covers a temporary spare wheel), and
@@ -328,6 +329,8 @@ def ecu_commands(x, e, qa, cst, act, cmd):
                 c = 1.0
             cmd[w] = min(1.0, max(-1.0, c))
     else:  # M_RESIDUAL: the Bosch ABS's valve command + the bounded correction
+        # (residual_modulator "valve": the sum rounded to a valve command -1/0/+1 for the valve
+        # modulator, so a = 0 is the Bosch ABS bit for bit; "rate": the sum as a pressure rate)
         for w in range(4):
             e[E_WS + w] = x[S_WSS + w] * e[E_WSCALE]
         bosch_step(
@@ -338,9 +341,13 @@ def ecu_commands(x, e, qa, cst, act, cmd):
             x[O_PM],
             cmd,
         )
+        valve = cst[C_RES_VALVE] > 0.5
         for w in range(4):
             c = cmd[w] + cst[C_RES_SCALE] * act[w]
-            cmd[w] = min(1.0, max(-1.0, c))
+            if valve:
+                cmd[w] = 1.0 if c >= 0.5 else (-1.0 if c <= -0.5 else 0.0)
+            else:
+                cmd[w] = min(1.0, max(-1.0, c))
 
 
 @njit(cache=True)

@@ -42,6 +42,8 @@ MODE_CODE = {
     "residual": K.M_RESIDUAL,
 }
 SLIP_SOURCES = ("estimate", "true")
+#: how the residual mode sends the Bosch command + correction (``AbsBrakingEnv`` "Action Space")
+RESIDUAL_MODULATORS = ("valve", "rate")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,6 +127,7 @@ class TaskParams:
     pressure_target_max_bar: float = 160.0
     p_band: float = 4.0e5  # [Pa] "pressure_target": pressure error of a full-rate command
     residual_scale: float = 1.0
+    residual_modulator: str = "valve"
     shaping: float = 0.0
     shaping_gamma: float = 0.99
     max_episode_time: float = 20.0  # [s]
@@ -181,6 +184,7 @@ class TaskParams:
             K.C_SLIP_VREF: self.slip_gain_speed,
             K.C_SLIP_MID: 0.0 if self.slip_target_mid is None else float(self.slip_target_mid),
             K.C_ADAPT: 1.0 if self.radius_adaptation else 0.0,
+            K.C_RES_VALVE: 1.0 if self.residual_modulator == "valve" else 0.0,
         }
         if sorted(slots) != list(range(K.C_N)):  # pragma: no cover - layout guard
             raise RuntimeError("TaskParams.pack does not fill every kernel.C_* slot once")
@@ -196,6 +200,11 @@ def _check_choices(t: TaskParams) -> None:
     if t.action_mode not in ACTION_MODES:
         raise ConfigError(
             f"unknown action_mode {t.action_mode!r}; valid: {', '.join(ACTION_MODES)}"
+        )
+    if t.residual_modulator not in RESIDUAL_MODULATORS:
+        raise ConfigError(
+            f"unknown residual_modulator {t.residual_modulator!r}; valid: "
+            f"{', '.join(RESIDUAL_MODULATORS)}"
         )
     if t.slip_source not in SLIP_SOURCES:
         raise ConfigError(
