@@ -9,7 +9,8 @@
 A policy is ``bosch`` (the paper's 8-phase ABS acting through the env's action space),
 ``no_abs`` (full pressure, wheels lock), ``ideal_slip`` (privileged oracle at peak-friction slip)
 or the path of an SB3 model (a ``model.zip`` or the folder holding it, with ``vecnormalize.pkl``
-beside it when the model was trained on normalised observations).
+beside it when the model was trained on normalised observations), or of an exported ONNX
+controller (``.onnx``, :mod:`agents.export`).
 
 ``--suite`` (:mod:`abs_gym.envs.suites`): ``paper`` (default) is every tyre model x surface
 (dry, wet, snow) x manoeuvre (straight, turn), ``K`` fixed seeds each (seed ``base + k``); with
@@ -99,6 +100,10 @@ def resolve_policy(policy: Any):
         return _BUILTIN[policy]()
     if isinstance(policy, (str, Path)):
         p = Path(policy)
+        if p.exists() and p.suffix == ".onnx":  # an exported controller (agents.export)
+            from agents.export import load_onnx_policy
+
+            return load_onnx_policy(p)
         if p.exists():
             from agents.zoo import load_zoo_policy, zoo_run
 
