@@ -70,8 +70,11 @@ class LearnerVecEnv(VecEnvWrapper):
         obs_space = spaces.Box(-bound, bound, (n,), np.float64)
         super().__init__(venv, observation_space=obs_space, action_space=venv.action_space)
         self.core = base_core(venv)
-        # the record of what the action and the observation mean, saved with the model
-        self.io = dataclasses.replace(io, semantics=self.core.action_semantics())
+        # the record of what the action and the observation mean, saved with the model; the
+        # features turn wheel speeds into speeds with the training env ECU's rolling radius
+        self.io = dataclasses.replace(
+            io, semantics=self.core.action_semantics(), r_nominal=self.core.r_nominal
+        )
         self.shaping = float(shaping)
         self.slip_tracking = float(slip_tracking)
         self.slip_scale = float(slip_scale)

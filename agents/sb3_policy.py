@@ -14,6 +14,7 @@ env kwargs, with a warning.
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 import warnings
 from pathlib import Path
@@ -116,6 +117,12 @@ class SB3Policy:
             if u is not None and u is not getattr(self, "_checked", None):
                 self.check_env(env)
                 self._checked = u  # checked once per env object
+            core = getattr(u, "core", None)
+            if core is not None and (self.io.slip_features or self.io.speed_observer):
+                # the features are the ECU's: its rolling radius for the env's tyre, this episode
+                r = float(core.rolling_radius[0])
+                if r != self.io.r_nominal:
+                    self.io = dataclasses.replace(self.io, r_nominal=r)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         vhat = None

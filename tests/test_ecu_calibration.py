@@ -21,8 +21,8 @@ from abs_gym.params.sensors import SensorParams
 from abs_gym.params.tir import default_tyre, read_tir
 from abs_gym.params.vehicle import default_vehicle
 from abs_gym.physics import state as S
-from abs_gym.sim.api import calibrated_controller
 from abs_gym.sim.calibration import (
+    calibrated_controller,
     calibrated_r_nominal,
     ecu_rolling_radius,
     static_rolling_radius,
@@ -178,3 +178,26 @@ def test_tyre_size_change_moves_the_shipped_policy_no_more_than_the_physics(surf
     assert out["uncalibrated"][0] > 1.5 * b1
     # the adapting ECU recovers the calibrated result within 1 %
     assert out["adapted"][0] == pytest.approx(d1, rel=0.01)
+
+
+def test_policy_slip_features_use_the_envs_radius():
+    """A PolicyIO with slip features computes them as the ECU does: with the env ECU's rolling
+    radius of the episode (calibrated for the tyre, adapted if the ECU adapts)."""
+    pytest.importorskip("stable_baselines3")
+    from agents.sb3_policy import load_sb3_policy
+
+    shipped = load_sb3_policy(SHIPPED)
+    io = dataclasses.replace(shipped.io, slip_features=True)
+    from agents.sb3_policy import SB3Policy
+
+    pol = SB3Policy(shipped.model, None, name="features", io=io)
+    assert pol.io.r_nominal == 0.334
+    env = _env(**pol.env_kwargs, tyre=str(SMALL))
+    env.reset(seed=0, options=STRAIGHT_DRY)
+    pol.reset(env)
+    assert pol.io.r_nominal == env.unwrapped.core.r_nominal < 0.31
+    env = _env(**pol.env_kwargs, tyre=str(SMALL), sensor=SensorParams(r_nominal=0.334),
+               radius_adaptation=True)  # fmt: skip
+    env.reset(seed=0, options=STRAIGHT_DRY)
+    pol.reset(env)
+    assert pol.io.r_nominal == pytest.approx(env.unwrapped.core.rolling_radius[0], rel=1e-15)

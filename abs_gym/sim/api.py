@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from abs_gym.errors import ConfigError
 from abs_gym.params import loading
+from abs_gym.sim.calibration import calibrated_controller
 from abs_gym.sim.r13h import R13H_SCENARIOS, run_r13h
 from abs_gym.sim.scenarios import SCENARIOS, get_scenario
 from abs_gym.sim.simulator import RUN_KEYS, SIM_KEYS, Simulator
@@ -58,22 +59,3 @@ def simulate(scenario, tyre_model, surface=None, controller=None, **overrides):
     return sim.run(
         scen, tyre_model, surface, controller, record_every=record_every, road=road, **run_kw
     )
-
-
-def calibrated_controller(controller, sim: Simulator):
-    """``"bosch"``: the default Bosch ABS with its rolling radius calibrated for the
-    simulator's tyre (:func:`abs_gym.sim.calibration.ecu_rolling_radius`; the very default
-    controller for the default tyre); anything else unchanged."""
-    if not (isinstance(controller, str) and controller.lower() == "bosch"):
-        return controller
-    import dataclasses
-
-    from abs_gym.params.abs import default_bosch_abs
-    from abs_gym.sim.calibration import ecu_rolling_radius
-    from abs_gym.sim.controllers import BoschAbs
-
-    r = ecu_rolling_radius(sim.tyre, sim.vehicle)
-    params = default_bosch_abs()
-    if r == params.r_nominal:
-        return controller
-    return BoschAbs(dataclasses.replace(params, r_nominal=r))

@@ -24,6 +24,7 @@ docs/sensors.md, "ECU calibration").
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -61,3 +62,19 @@ def ecu_rolling_radius(tyre: TyreParams, vehicle: VehicleParams) -> float:
     if tyre is default or np.array_equal(tyre.pack(), default.pack()):
         return r_cal
     return r_cal * static_rolling_radius(tyre, vehicle) / static_rolling_radius(default, vehicle)
+
+
+def calibrated_controller(controller, sim):
+    """``"bosch"``: the default Bosch ABS with its rolling radius calibrated for the simulator
+    ``sim``'s tyre (:func:`ecu_rolling_radius`; the very string ``"bosch"`` for the default
+    tyre, so nothing changes there); anything else unchanged. ``simulate`` and ``run_r13h``
+    call it."""
+    if not (isinstance(controller, str) and controller.lower() == "bosch"):
+        return controller
+    from abs_gym.sim.controllers import BoschAbs
+
+    r = ecu_rolling_radius(sim.tyre, sim.vehicle)
+    params = default_bosch_abs()
+    if r == params.r_nominal:
+        return controller
+    return BoschAbs(dataclasses.replace(params, r_nominal=r))

@@ -46,6 +46,7 @@ from abs_gym.params.enums import TyreModel
 from abs_gym.params.loading import closest
 from abs_gym.params.road import FrictionMap
 from abs_gym.physics.magic_formula import mf_unloaded_radius
+from abs_gym.sim.calibration import calibrated_controller
 from abs_gym.sim.driver import DriverParams, LaneKeepingDriver
 from abs_gym.sim.metrics import compute_metrics
 from abs_gym.sim.scenarios import Scenario
@@ -715,6 +716,7 @@ def run_r13h(
     if runner is not None and run_kw:
         _check_runner_takes(runner, run_kw)
     t0 = time.perf_counter()
+    controller = calibrated_controller(controller, sim)  # the ECU's radius for the sim's tyre
     ctx = _Ctx(sim, tyre_model, controller, cfg, name, runner)
     ctx.run_kw = run_kw
     _RUNNERS[name](ctx)
