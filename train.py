@@ -32,7 +32,7 @@ from pathlib import Path  # noqa: E402
 from abs_gym._paths import config_path  # noqa: E402
 from abs_gym.envs.core import ACTION_MODES  # noqa: E402
 from abs_gym.errors import ConfigError  # noqa: E402
-from agents.config import load_train_config  # noqa: E402
+from agents.config import ALGOS, load_train_config  # noqa: E402
 from agents.run_files import run_folder_of  # noqa: E402
 from agents.training import train  # noqa: E402
 
@@ -47,7 +47,7 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="training YAML (default configs/train/default.yaml)",
     )
-    ap.add_argument("--algo", choices=["ppo", "sac", "td3"], default=None)
+    ap.add_argument("--algo", choices=list(ALGOS), default=None)
     ap.add_argument(
         "--timesteps",
         type=int,

@@ -16,6 +16,10 @@ from abs_gym.errors import ConfigError
 from abs_gym.params.loading import unknown_key_message
 
 ALGO_CLASSES = {"ppo": PPO, "sac": SAC, "td3": TD3}
+#: algorithms of the optional extra ``contrib`` (sb3-contrib), imported when used
+CONTRIB_ALGOS = {"recurrent_ppo": "RecurrentPPO"}
+#: the SB3 policy a config gets when it names none
+DEFAULT_POLICY = {"recurrent_ppo": "MlpLstmPolicy"}
 ACTIVATIONS = {
     "tanh": nn.Tanh,
     "relu": nn.ReLU,
@@ -51,8 +55,19 @@ def policy_kwargs(value: Mapping | None) -> dict[str, Any] | None:
 
 
 def algo_class(algo: str):
-    """The SB3 class of ``algo`` (``ppo``, ``sac``, ``td3``)."""
-    return ALGO_CLASSES[algo]
+    """The SB3 class of ``algo`` (``ppo``, ``sac``, ``td3``; ``recurrent_ppo``: sb3-contrib's
+    ``RecurrentPPO``, an LSTM policy, with the optional extra ``contrib``)."""
+    if algo in ALGO_CLASSES:
+        return ALGO_CLASSES[algo]
+    if algo in CONTRIB_ALGOS:
+        try:
+            import sb3_contrib
+        except ImportError as exc:
+            raise ConfigError(
+                f'algorithm {algo!r} needs sb3-contrib: pip install -e ".[contrib]"'
+            ) from exc
+        return getattr(sb3_contrib, CONTRIB_ALGOS[algo])
+    raise ConfigError(unknown_key_message(algo, (*ALGO_CLASSES, *CONTRIB_ALGOS), "algo"))
 
 
 def build_hyperparams(algo: str, hp: Mapping[str, Any]) -> dict[str, Any]:
@@ -71,7 +86,7 @@ def build_hyperparams(algo: str, hp: Mapping[str, Any]) -> dict[str, Any]:
         if k == "train_freq" and isinstance(v, list):
             v = tuple(v)
         out[k] = v
-    out.setdefault("policy", "MlpPolicy")
+    out.setdefault("policy", DEFAULT_POLICY.get(algo, "MlpPolicy"))
     return out
 
 

@@ -18,7 +18,8 @@ from abs_gym.errors import ConfigError
 from abs_gym.params.loading import from_mapping, read_yaml, unknown_key_message
 from agents.policy_io import ACTION_PARAMS, PolicyIO
 
-ALGOS = ("ppo", "sac", "td3")
+#: the RL algorithms (SB3; ``recurrent_ppo``: sb3-contrib's RecurrentPPO, extra ``contrib``)
+ALGOS = ("ppo", "sac", "td3", "recurrent_ppo")
 PRETRAIN_METHODS = ("none", "oracle")
 #: env kwargs that define what the policy's action and observation mean: saved with the model
 #: (policy_io.json "env") and used whenever it is evaluated

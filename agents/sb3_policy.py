@@ -29,6 +29,11 @@ class SB3Policy:
         #: env kwargs the policy was trained with (action mode, decision period, ...)
         self.env_kwargs = dict(self.io.env) or {"action_mode": self.action_mode}
         self._box = isinstance(model.action_space, spaces.Box)
+        #: a recurrent model (sb3-contrib RecurrentPPO): its LSTM state, carried over the
+        #: episode and cleared at each reset
+        self.recurrent = type(model).__name__ == "RecurrentPPO"
+        self._lstm = None
+        self._start = True
         self.vecnorm = None
         self._vhat = None
         if vec_normalize is not None:
@@ -39,6 +44,8 @@ class SB3Policy:
 
     def reset(self, env=None) -> None:
         self._vhat = None  # the PolicyIO speed observer (if any) starts with each episode
+        self._lstm = None
+        self._start = True
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         vhat = None
@@ -51,23 +58,56 @@ class SB3Policy:
         o = self.io.observe(obs, vhat)
         if self.vecnorm is not None and self.vecnorm.norm_obs:
             o = self.vecnorm.normalize_obs(o)
-        action, _ = self.model.predict(o, deterministic=deterministic)
+        if self.recurrent:
+            import numpy as np
+
+            action, self._lstm = self.model.predict(
+                o,
+                state=self._lstm,
+                episode_start=np.array([self._start]),
+                deterministic=deterministic,
+            )
+            self._start = False
+        else:
+            action, _ = self.model.predict(o, deterministic=deterministic)
         if self._box:
             action = self.io.act(action, obs)
         return action, state
 
 
+def _is_recurrent(model_file: Path) -> bool:
+    """Whether the SB3 zip holds sb3-contrib's recurrent policy (its saved policy class)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(model_file) as z:
+            data = z.read("data").decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return False  # the loaders below report what is wrong with the file
+    return "RecurrentActorCriticPolicy" in data
+
+
 def load_model(model_file: Path):
-    """An SB3 model zip as PPO, SAC or TD3 (whichever loads), on the CPU."""
+    """An SB3 model zip as PPO, SAC, TD3 or (with sb3-contrib) RecurrentPPO, whichever loads,
+    on the CPU."""
     from stable_baselines3 import PPO, SAC, TD3
 
+    classes = [PPO, SAC, TD3]
+    if _is_recurrent(model_file):
+        try:
+            from sb3_contrib import RecurrentPPO
+        except ImportError as exc:
+            raise ConfigError(
+                f'{model_file} is a RecurrentPPO model: pip install -e ".[contrib]"'
+            ) from exc
+        classes = [RecurrentPPO]
     errors = []
-    for cls in (PPO, SAC, TD3):
+    for cls in classes:
         try:
             return cls.load(str(model_file), device="cpu")
         except Exception as exc:  # noqa: BLE001 - try the next algorithm
             errors.append(f"{cls.__name__}: {exc}")
-    raise ConfigError(f"cannot load {model_file} as PPO/SAC/TD3: {'; '.join(errors)}")
+    raise ConfigError(f"cannot load {model_file} as an SB3 model: {'; '.join(errors)}")
 
 
 def load_vecnormalize(path: Path):

@@ -64,6 +64,21 @@ hyperparams:
       net_arch: [64, 64]
       activation_fn: tanh
       log_std_init: -1.0
+  recurrent_ppo:            # sb3-contrib's RecurrentPPO (extra "contrib"): PPO's settings, an
+    policy: MlpLstmPolicy   # LSTM of 64 units before the 64-64 heads (the history-based policy)
+    n_steps: 64
+    batch_size: 512
+    n_epochs: 10
+    gamma: 0.95
+    gae_lambda: 0.95
+    learning_rate: 3.0e-4
+    clip_range: 0.2
+    ent_coef: 0.0
+    policy_kwargs:
+      net_arch: [64, 64]
+      activation_fn: tanh
+      log_std_init: -1.0
+      lstm_hidden_size: 64
   sac:
     policy: MlpPolicy
     learning_rate: 3.0e-4
