@@ -12,8 +12,6 @@ is given (``manoeuvre=`` a Scenario), so ``run_r13h``'s test conditions (``mu_lo
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from abs_gym.params.enums import TyreModel
@@ -100,18 +98,3 @@ def r13h_table(policy, tyre_models, make_env) -> str:
             f"| {m} | {scen} | {'PASS' if r.passed else 'FAIL'} | {'; '.join(failed) or '-'} |"
         )
     return "\n".join(lines)
-
-
-def r13h_metrics(policy, tyre_models, make_env) -> list[dict[str, Any]]:
-    """Rows for JSON: tyre model, scenario, passed and every criterion's value."""
-    return [
-        {
-            "tyre_model": m,
-            "scenario": s,
-            "passed": r.passed,
-            "preconditions_met": r.preconditions_met,
-            **{c.name: c.value for c in r.preconditions},
-            **{c.name: c.value for c in r.criteria},
-        }
-        for (m, s), r in r13h_results(policy, tyre_models, make_env).items()
-    ]

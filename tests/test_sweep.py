@@ -50,6 +50,8 @@ def test_shipped_sweeps_load_and_validate(path, tmp_path):
     from abs_gym.params.loading import read_yaml
 
     sweep = load_sweep_config(path)
+    if "recurrent_ppo" in sweep.grid.get("algo", ()):
+        pytest.importorskip("sb3_contrib", reason='recurrent_ppo: pip install -e ".[contrib]"')
 
     validate(sweep, read_yaml(train_config_file(sweep, path)), tmp_path / "v")
     assert sweep.n_trials >= len(sweep.seeds)

@@ -286,14 +286,6 @@ def corner_vertical(Z, phi, theta, U, V, W, p, q, r, xc, yc):
 
 
 @njit(cache=True)
-def contact_velocity(U, V, p, q, r, xc, yc, zc):
-    """Body-frame (x, y) velocity of the contact-patch point r_i = (xc, yc, zc): v_O + w x r_i."""
-    vx = U + q * zc - r * yc
-    vy = V + r * xc - p * zc
-    return vx, vy
-
-
-@njit(cache=True)
 def sae_to_iso_velocity(vx, vy, delta):
     """THE conversion SAE body -> ISO-W wheel frame (docs/architecture.md).
 

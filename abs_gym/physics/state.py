@@ -26,7 +26,7 @@ wheel.
 
 from __future__ import annotations
 
-from abs_gym.physics.brakes import MOD_N_STATE, MOD_P
+from abs_gym.physics.brakes import MOD_N_STATE
 from abs_gym.physics.sensors import SN_N
 from abs_gym.physics.transient import N_TYRE_STATE
 
@@ -88,20 +88,6 @@ O_TDRIVE = O_DELTA + 6  # drive torque per driven (rear) wheel [N m]
 # deflection + z_unsprung + road height; negative: the tyre is that far above the road)
 O_DEFL = O_DELTA + 7  # 4 slots
 N_STATE = O_DEFL + 4
-
-
-def tyre_slot(i: int) -> int:
-    """First slot of wheel i's tyre state."""
-    return S_TYRE + i * N_TYRE_STATE
-
-
-def mod_slot(i: int) -> int:
-    """First slot of wheel i's modulator state."""
-    return S_MOD + i * MOD_N_STATE
-
-
-def caliper_slot(i: int) -> int:
-    return S_MOD + i * MOD_N_STATE + MOD_P
 
 
 WHEELS = ("FL", "FR", "RL", "RR")

@@ -306,10 +306,6 @@ class VehicleBatch:
         """The wheel speeds the ECU reads (the sensor model's output) [rad/s]."""
         return self.X[:, S.S_WSS : S.S_WSS + 4].copy()
 
-    def true_wheel_speeds(self) -> np.ndarray:
-        """The true wheel spins Omega [rad/s] (truth, not an ECU signal)."""
-        return self.X[:, S.S_OMEGA : S.S_OMEGA + 4].copy()
-
     def caliper_pressures(self) -> np.ndarray:
         return self.X[:, S.O_PCAL : S.O_PCAL + 4].copy()
 

@@ -105,11 +105,6 @@ class BoschAbs:
         """The controller's own vehicle-speed estimate [m/s]."""
         return float(self._cs[_k.CS_VVEH])
 
-    @property
-    def wheel_accel(self) -> np.ndarray:
-        """Filtered wheel angular accelerations [rad/s^2] FL FR RL RR."""
-        return self._cs[_k.CS_ALPHA : _k.CS_ALPHA + 4].copy()
-
     # ---- operation -------------------------------------------------------------------------------
 
     def reset(self) -> None:
