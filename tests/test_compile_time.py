@@ -132,6 +132,10 @@ def test_startup_table_and_totals():
     assert "**4.0** (2.0)" in table and "| current | warm |" in table
     slow = {"cold": {p: [2.0, 1.0] for p in su.PHASES}, "warm": r["warm"]}
     assert su.best_of([slow, r]) is r
+    run["kernels"] = [["a.outer", "reset", 3.0], ["a.inner", "reset", 2.0], ["a.x", "make", 0.5]]
+    kt = su.kernel_table(run, top=2)
+    assert kt.startswith("3 specialisations compiled; the 2 longest")
+    assert "| 3.00 | reset | `a.outer` |" in kt and "a.x" not in kt
 
 
 @pytest.mark.slow
@@ -142,3 +146,8 @@ def test_startup_benchmark_runs_cold_and_warm():
         assert set(su.PHASES) <= set(out[kind])
     # a fresh cache compiles; the second process loads: the warm start is much shorter
     assert su.to_first_step(out["warm"]) < 0.5 * su.to_first_step(out["cold"])
+    # the cold run lists its compiles (the step kernel among them), the warm run none of
+    # abs_gym's (all from the cache)
+    cold = {name for name, _, _ in out["cold"]["kernels"]}
+    assert "abs_gym.physics.integrate.step_ws" in cold
+    assert not [k for k in out["warm"]["kernels"] if k[0].startswith("abs_gym.")]

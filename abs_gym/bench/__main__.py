@@ -43,6 +43,13 @@ def _parser() -> argparse.ArgumentParser:
         "that both trees register, e.g. abs_gym/AbsBraking-v2)",
     )
     ap.add_argument(
+        "--kernels",
+        type=int,
+        default=0,
+        metavar="N",
+        help="startup: also list the N longest kernel compiles of the cold run (CPU s)",
+    )
+    ap.add_argument(
         "--lfdm", metavar="PATH", default=None, help="lfdm: LFDM's timingTest executable"
     )
     return ap
@@ -73,6 +80,9 @@ def _startup(args) -> None:
         best = su.best_of(runs)
         print(su.startup_table({"current": best}))
         print(f"cold start to the first env step: {su.to_first_step(best['cold']):.1f} s wall")
+        if args.kernels:
+            print()
+            print(su.kernel_table(best["cold"], args.kernels))
         return
     env_id = args.env_id or "abs_gym/AbsBraking-v2"
     runs = su.compare_startup(args.baseline, args.rounds or 2, env_id)

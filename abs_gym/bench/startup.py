@@ -25,6 +25,23 @@ _CHILD = r"""
 import json, sys, time
 T, P = time.perf_counter, time.process_time
 out = {}
+kernels = []
+phase = ["import"]
+from numba.core import event as _ev
+class _Kernels(_ev.Listener):
+    # one row per compiled specialisation: CPU s from its compile start to its end (its own
+    # callees' compiles included), the phase it compiled in, its module.function
+    def __init__(self):
+        self.open = {}
+    def on_start(self, e):
+        self.open[id(e.data["dispatcher"]), str(e.data.get("args"))] = P()
+    def on_end(self, e):
+        d = e.data["dispatcher"]
+        t0 = self.open.pop((id(d), str(e.data.get("args"))), None)
+        f = getattr(d, "py_func", d)
+        name = f"{getattr(f, '__module__', '?')}.{getattr(f, '__qualname__', repr(f))}"
+        kernels.append([name, phase[0], P() - t0 if t0 is not None else float("nan")])
+_ev.register("numba:compile", _Kernels())
 def mark(name, t0, c0):
     out[name] = [T() - t0, P() - c0]
 t0, c0 = T(), P()
@@ -32,13 +49,14 @@ import gymnasium as gym
 import abs_gym
 mark("import", t0, c0)
 env_id = sys.argv[1]
-t0, c0 = T(), P(); env = gym.make(env_id); mark("make", t0, c0)
-t0, c0 = T(), P(); env.reset(seed=0); mark("reset", t0, c0)
-t0, c0 = T(), P(); env.step(env.action_space.sample()); mark("step", t0, c0)
-t0, c0 = T(), P()
+phase[0] = "make"; t0, c0 = T(), P(); env = gym.make(env_id); mark("make", t0, c0)
+phase[0] = "reset"; t0, c0 = T(), P(); env.reset(seed=0); mark("reset", t0, c0)
+phase[0] = "step"; t0, c0 = T(), P(); env.step(env.action_space.sample()); mark("step", t0, c0)
+phase[0] = "simulate"; t0, c0 = T(), P()
 abs_gym.simulate("straight", "contact_mass", "dry", controller="bosch")
 mark("simulate", t0, c0)
 out["abs_gym"] = abs_gym.__file__
+out["kernels"] = kernels
 print("STARTUP " + json.dumps(out))
 """
 
@@ -79,6 +97,22 @@ def to_first_step(run: dict, cpu: bool = False) -> float:
     return sum(run[p][k] for p in ("import", "make", "reset", "step"))
 
 
+def kernel_table(run: dict, top: int = 25) -> str:
+    """The ``top`` compiled specialisations of a cold run by CPU time, each with its callees'
+    compiles included (so the rows overlap: a caller's row holds its callees'), its phase, and
+    the number of specialisations compiled in all."""
+    rows = sorted(run.get("kernels", []), key=lambda r: -(r[2] if r[2] == r[2] else 0.0))
+    lines = [
+        f"{len(rows)} specialisations compiled; the {min(top, len(rows))} longest "
+        "(CPU s, each including the compiles of its callees):",
+        "",
+        "| CPU s | phase | kernel |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {t:.2f} | {ph} | `{name}` |" for name, ph, t in rows[:top]]
+    return "\n".join(lines)
+
+
 def startup_table(results: dict[str, dict]) -> str:
     """Rows per tree: cold and warm phases, wall (CPU) s, and the total to the first step."""
     head = "| tree | start | " + " | ".join(PHASES) + " | to first step |"
@@ -86,7 +120,7 @@ def startup_table(results: dict[str, dict]) -> str:
     for name, r in results.items():
         for kind in ("cold", "warm"):
             run = r[kind]
-            cells = [f"{run[p][0]:.1f} ({run[p][1]:.1f})" for p in PHASES]
+            cells = [f"{run[p][0]:.1f} ({run[p][1]:.1f})" for p in PHASES]  # wall (CPU)
             tot = f"**{to_first_step(run):.1f}** ({to_first_step(run, cpu=True):.1f})"
             lines.append(f"| {name} | {kind} | " + " | ".join(cells) + f" | {tot} |")
     return "\n".join(lines)
