@@ -15,8 +15,8 @@ float32 ``[batch, channels]``, the env's action. The model's metadata holds the 
 (``policy_io``: env kwargs and action semantics), so :class:`OnnxPolicy` checks the env it is run
 in as the SB3 policy does.
 
-Not exportable (ConfigError): the PolicyIO speed observer (a state across decisions) and the
-valve mode's discrete actions.
+Not exportable (ConfigError): the PolicyIO speed observer and recurrent policies (a state across
+decisions) and the valve mode's discrete actions.
 
 Needs the optional extra ``export`` (``pip install -e ".[export]"``: onnx, onnxruntime); torch
 exports the graph (its TorchScript-based exporter, ``dynamo=False``: it needs no further
@@ -67,6 +67,11 @@ def controller_module(policy):
         raise ConfigError(
             "the PolicyIO speed observer keeps a state across decisions: not exportable as one "
             "stateless graph"
+        )
+    if getattr(policy, "recurrent", False):
+        raise ConfigError(
+            "a recurrent policy (RecurrentPPO) keeps its LSTM state across decisions: not "
+            "exportable as one stateless graph"
         )
     model = policy.model
     space = model.action_space
