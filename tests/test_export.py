@@ -100,6 +100,10 @@ def test_a_stateful_policy_is_refused(shipped, tmp_path):
     stateful = SB3Policy(shipped.model, shipped.vecnorm, name="observer", io=obs_io)
     with pytest.raises(ConfigError, match="speed observer"):
         export_onnx(stateful, tmp_path / "x.onnx")
+    lstm = SB3Policy(shipped.model, shipped.vecnorm, name="lstm", io=shipped.io)
+    lstm.recurrent = True  # as a RecurrentPPO model's policy is
+    with pytest.raises(ConfigError, match="recurrent"):
+        export_onnx(lstm, tmp_path / "y.onnx")
 
 
 def test_cli_writes_the_file_and_checks_it(exported, tmp_path, capsys):
