@@ -16,6 +16,7 @@ import pytest
 
 from abs_gym.envs import PLANT_ID
 from abs_gym.envs import kernel as K
+from abs_gym.envs.core import ADAPT_MAX
 from abs_gym.params.abs import default_bosch_abs
 from abs_gym.params.sensors import SensorParams
 from abs_gym.params.tir import default_tyre, read_tir
@@ -111,15 +112,36 @@ def test_radius_adaptation_learns_the_fitted_tyre_in_the_lead_in():
     assert v_est / v_true - 1 > 0.08
     core, obs, x = _brake_application(sensor=wrong, radius_adaptation=True)
     r = core.rolling_radius[0]
-    # the front wheels' free-rolling radius U / omega (straight: no yaw term)
+    # the front wheels' free-rolling radius U / omega at brake application (straight: no yaw
+    # term); the ECU's is its mean over the lead-in's last 0.5 s of steady cruise
     r_free = x[S.S_U] / x[S.S_WSS]
-    assert r == pytest.approx(r_free, rel=1e-9)
+    assert r == pytest.approx(r_free, rel=1e-6)
+    # the window is the same physics steps: the state at brake application is unchanged
+    _, _, x_off = _brake_application(sensor=wrong)
+    np.testing.assert_array_equal(x, x_off)
     # and that is the tyre's effective rolling radius at its load, within 0.5 %
     assert r == pytest.approx(static_rolling_radius(read_tir(SMALL), default_vehicle()), rel=5e-3)
     assert core.E[0, K.E_VHAT] == pytest.approx(v_true, rel=3e-3)
     # the correction is clipped: a radius off by more than ADAPT_MAX is not learnt in full
     core, _, _ = _brake_application(sensor=SensorParams(r_nominal=0.45), radius_adaptation=True)
-    assert core.wheel_speed_scale[0] == pytest.approx(1.0 - K.ADAPT_MAX)
+    assert core.wheel_speed_scale[0] == pytest.approx(1.0 - ADAPT_MAX)
+
+
+def test_radius_adaptation_averages_the_tone_ring_noise():
+    """With tone-ring sensors (tooth-pitch errors, 1 us timer) one reading at brake application
+    scatters the radius by ~0.6 % over seeds; the lead-in's 250 ECU periods bring it to
+    < 0.05 %, within 0.05 % of the ideal sensor's radius."""
+    wrong = dict(sensor=SensorParams.tone_ring(r_nominal=0.334), radius_adaptation=True)
+    env = _env(tyre=str(SMALL), **wrong)
+    r = []
+    for seed in range(8):
+        env.reset(seed=seed, options=STRAIGHT_DRY)
+        r.append(env.unwrapped.core.rolling_radius[0])
+    r_ideal = _brake_application(sensor=SensorParams(r_nominal=0.334), radius_adaptation=True)[
+        0
+    ].rolling_radius[0]
+    assert np.std(r) / np.mean(r) < 5e-4
+    assert np.mean(r) == pytest.approx(r_ideal, rel=5e-4)
 
 
 def test_radius_adaptation_is_bitwise_off_by_default():

@@ -56,6 +56,15 @@ DEFAULT_DECISION_PERIOD = {
     "residual": 0.01,
 }
 
+#: the ECU's rolling-radius adaptation (``radius_adaptation``): it averages the front wheels'
+#: free-rolling radius over the last ``ADAPT_WINDOW`` seconds of the lead-in (every ECU period),
+#: learns at most a factor ``1 +- ADAPT_MAX`` (a production ECU's tyre tolerance compensation
+#: covers a few per cent; +-15 % also covers a temporary spare wheel) and nothing below
+#: ``ADAPT_V_MIN`` [m/s]
+ADAPT_WINDOW = 0.5
+ADAPT_MAX = 0.15
+ADAPT_V_MIN = 5.0
+
 #: version of :meth:`BrakingCore.action_semantics`'s record
 SEMANTICS_VERSION = 1
 
@@ -270,6 +279,8 @@ class BrakingCore:
             r_nominal=self.r_nominal,
         )
         self.cst = self.task.pack()
+        if self.task.radius_adaptation:
+            self.batch.radius_window = ADAPT_WINDOW
         self.check_roads(self.options)
         self._allocate()
 
@@ -498,6 +509,7 @@ class BrakingCore:
             v0 = math.hypot(x[S.S_U], x[S.S_V])
             mu = b.RS[i, S.RS_MU_PEAK]
             self.E[i, K.E_D_IDEAL] = v0 * v0 / (2.0 * mu * G)
+            self.E[i, K.E_WSCALE] = self._wheel_scale(i, x)
             K.task_reset_row(x, b.RS[i], self.E[i], b.sim.pv, b.qa, self.cst, self.OBS[i])
             self.failed[i] = False
             self.errors[i] = None
@@ -505,6 +517,22 @@ class BrakingCore:
             self._choice_infos[i] = None
             self._kappa_peak[i] = self._peak_slips(i, x)
         return failed
+
+    def _wheel_scale(self, i: int, x: np.ndarray) -> float:
+        """The ECU's wheel-speed correction factor of row ``i``'s episode: 1 without
+        ``radius_adaptation``; with it, the front wheels' free-rolling radius averaged over the
+        lead-in's last ``ADAPT_WINDOW`` s (:attr:`VehicleBatch.free_radius`: ``(U - r y_w) /
+        omega_w`` against the vehicle's reference speed, a speed signal independent of the
+        wheel speeds such as satellite navigation; here the true speed of each front corner)
+        over the calibrated radius, clipped to ``1 +- ADAPT_MAX``; 1 below ``ADAPT_V_MIN``. The
+        driven rear wheels carry the lead-in's drive slip: they take the front factor."""
+        if not self.task.radius_adaptation:
+            return 1.0
+        r = float(self.batch.free_radius[i])
+        if not math.isfinite(r) or x[S.S_U] < ADAPT_V_MIN:
+            return 1.0
+        f = r / self.r_nominal
+        return min(1.0 + ADAPT_MAX, max(1.0 - ADAPT_MAX, f))
 
     def reset_drawn(self, rows, options: OptionSet, rngs) -> dict[int, list[str]]:
         """Start new episodes in ``rows``, each drawn from ``options`` with its row's generator

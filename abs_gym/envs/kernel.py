@@ -103,15 +103,8 @@ C_OBS_AMAX = 31  # speed estimate: largest upward correction rate [m/s^2]
 C_OBS_PFREE = 32  # speed estimate: a wheel with less caliper pressure rolls free [Pa]
 C_SLIP_MID = 33  # "slip_target": |target| of action 0 on the log scale (0: linear scale)
 C_LAT_HUBER = 34  # lateral term quadratic up to this |e_lat|/lat_scale, linear beyond (0: always)
-C_ADAPT = 35  # 1: the ECU adapts its rolling radius in the free-rolling lead-in (radius_adaptation)
-C_RES_VALVE = 36  # "residual": 1 = the sum is a valve command on the valve modulator (0: a rate)
-C_N = 37
-
-#: the rolling-radius adaptation: the factor it may apply at most (a production ECU's tyre
-#: tolerance compensation covers a few per cent; +-15 % also covers a temporary spare wheel), and
-#: the lowest speed at which it learns [m/s]
-ADAPT_MAX = 0.15
-ADAPT_V_MIN = 5.0
+C_RES_VALVE = 35  # "residual": 1 = the sum is a valve command on the valve modulator (0: a rate)
+C_N = 36
 
 # action modes (C_MODE)
 M_VALVE = 0
@@ -224,28 +217,6 @@ def _wheel_ref(x, pv, e, cst, w):
 
 
 @njit(cache=True)
-def adapted_scale(x, pv, cst):
-    """The ECU's wheel-speed correction factor learnt in the free-rolling lead-in (before the
-    brake application): the undriven front wheels' rolling radius ``(U - r y_w) / omega_w``
-    against the vehicle's reference speed (a speed signal independent of the wheel speeds, e.g.
-    satellite navigation; here the true longitudinal speed of each front corner), averaged over
-    the two, over the calibrated radius. Clipped to ``1 +- ADAPT_MAX``; 1 below
-    ``ADAPT_V_MIN`` or on a wheel reading 0. The driven rear wheels carry the lead-in's drive
-    slip, so they take the front axle's factor (one tyre size all round)."""
-    if cst[C_ADAPT] < 0.5 or x[S_U] < ADAPT_V_MIN:
-        return 1.0
-    r_sum = 0.0
-    for w in range(2):
-        om = x[S_WSS + w]
-        if om <= 0.0:
-            return 1.0
-        y = pv[PV_CORNER + w * PV_CORNER_STRIDE + C_Y]
-        r_sum += (x[S_U] - x[S_R] * y) / om
-    f = 0.5 * r_sum / cst[C_R_NOM]
-    return min(1.0 + ADAPT_MAX, max(1.0 - ADAPT_MAX, f))
-
-
-@njit(cache=True)
 def _slip_estimates(x, pv, e, cst):
     """Estimated slip per wheel ``omega r_nom / (v_hat - r y) - 1`` from ``E_VHAT``."""
     v = e[E_VHAT]
@@ -270,15 +241,18 @@ def potential(x, rs, e):
 def task_reset_row(x, rs, e, pv, qa, cst, obs):
     """Bookkeeping at brake application (after the lead-in); writes the first observation.
 
-    ``e[E_D_IDEAL]`` must have been set by the caller.
+    ``e[E_D_IDEAL]`` and ``e[E_WSCALE]`` (the ECU's wheel-speed correction of the episode, 1
+    without adaptation; :meth:`abs_gym.envs.core.BrakingCore.reset_rows`) must have been set by
+    the caller.
     """
     d_ideal = e[E_D_IDEAL]
+    wscale = e[E_WSCALE]
     for k in range(e.shape[0]):
         e[k] = 0.0
     e[E_D_IDEAL] = d_ideal
+    e[E_WSCALE] = wscale
     e[E_DIST0] = x[S_DIST]
     e[E_T0] = x[S_T]
-    e[E_WSCALE] = adapted_scale(x, pv, cst)
     vmax = 0.0
     mode = int(cst[C_MODE])
     a0 = 1.0 if (mode == M_VALVE or mode == M_RATE) else 0.0

@@ -183,7 +183,6 @@ class TaskParams:
             K.C_GAMMA: self.shaping_gamma,
             K.C_SLIP_VREF: self.slip_gain_speed,
             K.C_SLIP_MID: 0.0 if self.slip_target_mid is None else float(self.slip_target_mid),
-            K.C_ADAPT: 1.0 if self.radius_adaptation else 0.0,
             K.C_RES_VALVE: 1.0 if self.residual_modulator == "valve" else 0.0,
         }
         if sorted(slots) != list(range(K.C_N)):  # pragma: no cover - layout guard

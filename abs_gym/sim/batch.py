@@ -38,6 +38,8 @@ Units SI; pressures in Pa; wheel order FL FR RL RR.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from abs_gym.errors import ConfigError, SimulationError
@@ -128,6 +130,13 @@ class VehicleBatch:
         self._pm_prog = np.full(n_envs, -1.0)
         self._scen: list[Scenario | None] = [None] * n_envs
         self._lead_cache: dict = {}
+        #: [s] with > 0, each lead-in also measures the front wheels' free-rolling radius over
+        #: its last ``radius_window`` seconds (:attr:`free_radius`; the ECU's rolling-radius
+        #: adaptation, ``abs_gym.envs`` ``radius_adaptation``); 0: not measured (NaN)
+        self.radius_window = 0.0
+        #: per row: the mean over the window's ECU periods and the two front wheels of
+        #: ``(U - r y_w) / omega_w`` (the sensor's reading) in the last lead-in [m], or NaN
+        self.free_radius = np.full(n_envs, np.nan)
         default = get_scenario("straight")
         for i in range(n_envs):
             self.configure(i, default, TyreModel.CONTACT_MASS, "dry")
@@ -207,10 +216,10 @@ class VehicleBatch:
             i = int(i)
             scen = self._scen[i]
             key = self._key(i)
-            x = self._lead_cache.get(key)
-            if x is None:
+            hit = self._lead_cache.get(key)
+            if hit is None:
                 try:
-                    x = self._lead_in(i, scen)
+                    hit = self._lead_in(i, scen)
                 except SimulationError as e:
                     if on_error == "raise":
                         raise
@@ -218,7 +227,8 @@ class VehicleBatch:
                     continue
                 if len(self._lead_cache) > 256:
                     self._lead_cache.clear()
-                self._lead_cache[key] = x
+                self._lead_cache[key] = hit
+            x, self.free_radius[i] = hit
             self.X[i] = x
             self.RS[i, S.RS_REF_X] = x[S.S_X]
             self.RS[i, S.RS_REF_Y] = x[S.S_Y]
@@ -231,24 +241,52 @@ class VehicleBatch:
     def _key(self, i: int):
         rs = self.RS[i].copy()
         rs[[S.RS_REF_X, S.RS_REF_Y, S.RS_REF_PSI, S.RS_REF_CURV, S.RS_DIST0]] = 0.0
-        return (self._scen[i], rs.tobytes(), self._road_key[i], self.QS[i].tobytes())
+        return (
+            self._scen[i], rs.tobytes(), self._road_key[i], self.QS[i].tobytes(),
+            self.radius_window,
+        )  # fmt: skip
 
-    def _lead_in(self, i: int, scen: Scenario) -> np.ndarray:
+    def _lead_in(self, i: int, scen: Scenario) -> tuple[np.ndarray, float]:
+        """The state at brake application, and (``radius_window`` > 0) the front wheels'
+        mean free-rolling radius over the lead-in's last ``radius_window`` seconds, sampled
+        every ECU period of the row's sensor (NaN when not measured). The window is the same
+        physics steps as one call (each call is ``n`` step_one calls on the state), so the
+        state at brake application does not depend on it."""
         sim = self.sim
         X = np.zeros((1, S.N_STATE))
         RS = self.RS[i : i + 1].copy()
         init_state(X[0], RS[0], sim.pv, sim.p, sim.q, self.qa, self.QS[i], scen.v0)
         n_steps = int(round(scen.t_brake / self.dt))
+        r_free = math.nan
         if n_steps > 0:
             cmd = np.ones((1, 4))
             pm = np.full(1, -1.0)
             bad = np.full(1, -1, dtype=np.int64)
-            step_batch_serial(
-                X, RS, *self.plant_args(slice(i, i + 1)), cmd, pm, self.dt, n_steps, bad
-            )
-            if bad[0] >= 0:
-                raise health_error(X[0], int(bad[0]), f"lead-in of row {i}", sim.pv, sim.p)
-        return X[0].copy()
+            args = self.plant_args(slice(i, i + 1))
+            k = max(1, int(round(self._sensors[i].ecu_period / self.dt)))
+            m = min(n_steps // k, int(round(self.radius_window / (k * self.dt)))) * k
+            chunks = [n_steps - m] + [k] * (m // k)  # the window: one ECU period per call
+            total, count = 0.0, 0
+            for j, n in enumerate(chunks):
+                if n > 0:
+                    step_batch_serial(X, RS, *args, cmd, pm, self.dt, n, bad)
+                    if bad[0] >= 0:
+                        raise health_error(X[0], int(bad[0]), f"lead-in of row {i}", sim.pv, sim.p)
+                if j > 0:
+                    total, count = self._free_radius_sample(X[0], total, count)
+            if count:
+                r_free = total / count
+        return X[0].copy(), r_free
+
+    def _free_radius_sample(self, x: np.ndarray, total: float, count: int) -> tuple[float, int]:
+        """Add the two front wheels' ``(U - r y_w) / omega_w`` (a wheel reading 0: skipped)."""
+        y = self.sim.vehicle.corner_y
+        for w in (0, 1):
+            om = x[S.S_WSS + w]
+            if om > 0.0:
+                total += (x[S.S_U] - x[S.S_R] * y[w]) / om
+                count += 1
+        return total, count
 
     def plant_args(self, rows: slice | None = None) -> tuple:
         """The kernel arguments that describe the plant, in the order every batch kernel takes
