@@ -62,7 +62,8 @@ E_ACT = E_KHAT + 4  # 4 actions in force (per wheel, in [-1, 1]; held over the d
 E_PHI = E_ACT + 4  # shaping potential of the state at the last decision
 E_BOSCH = E_PHI + 1  # ABS_N_STATE: the Bosch controller of the "residual" mode
 # the ECU's wheel-speed correction factor of the episode: its adapted rolling radius over the
-# calibrated one (1 without ``radius_adaptation``; set at brake application, task_reset_row)
+# calibrated one (1 without ``radius_adaptation``; set by BrakingCore.reset_rows before
+# task_reset_row, from the lead-in)
 E_WSCALE = E_BOSCH + ABS_N_STATE
 E_WS = E_WSCALE + 1  # 4 corrected wheel speeds omega * E_WSCALE (the residual mode's Bosch input)
 E_N = E_WS + 4

@@ -18,8 +18,8 @@ mf_effective_radius`) and ``Fz_i`` the static wheel loads of the four wheels. Fo
 tyre the ratio is exactly 1, so every result with the default tyre is what it was before the
 calibration existed. For the default tyre and car ``r_e`` itself is 0.33464 m, 0.19 % above
 0.334 m; the scaling keeps that offset of the calibrated value (derived directly, the 18 paper
-cells would move by up to 0.3 % for the Bosch ABS and 1.1 % for the shipped policy:
-docs/sensors.md, "ECU calibration").
+cells would move by -0.71 to +0.16 % for the Bosch ABS and up to +1.14 % for the shipped
+policy: docs/sensors.md, "ECU calibration").
 """
 
 from __future__ import annotations
