@@ -3,4 +3,9 @@
 * :mod:`agents.benchmark.splits`: the cells of the splits ``train`` (what recipes may sample),
   ``test_in`` (the paper's 18 cells) and ``test_out`` (held-out conditions no recipe may train
   on); :class:`~agents.benchmark.splits.BenchCell`.
+* :mod:`agents.benchmark.score`: the normalised score (0 = Bosch, 1 = the ceiling) and the
+  ceiling efficiency; the ceilings from ``agents.benchmark.ceiling``.
+* :mod:`agents.benchmark.stats`: IQM, mean, probability of improvement with stratified
+  bootstrap CIs, performance profiles (rliable).
+* :mod:`agents.benchmark.run`: ``python -m agents.benchmark`` (docs/benchmark.md).
 """

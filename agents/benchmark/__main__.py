@@ -1,0 +1,7 @@
+"""``python -m agents.benchmark``: see :mod:`agents.benchmark.run`."""
+
+import sys
+
+from agents.benchmark.run import main
+
+sys.exit(main())
