@@ -178,7 +178,7 @@ def _run(policy, cell):
     from agents.evaluate import make_eval_env, resolve_policy, run_episode
 
     pol = resolve_policy(policy)
-    env = make_eval_env(pol, cell.env_kwargs, default_mode=True)  # as the benchmark runs it
+    env = make_eval_env(pol, cell.env_kwargs)  # as the benchmark runs it
     try:
         return run_episode(env, pol, cell.case())
     finally:

@@ -19,14 +19,17 @@
 
 A run's training seed is the ``seed`` of the ``config.yaml`` in its model folder or its run
 folder (else unknown). The Bosch ABS always runs (it anchors the score) and so does the ceiling
-row. Every policy runs in its own action mode (the builtins': bosch and no_abs the valve
-commands, ideal_slip the pressure rate; a trained policy's: saved with it).
+row. Every episode is :func:`agents.evaluate.make_eval_env` with the cell's env kwargs over the
+policy's own saved ones, then :func:`agents.evaluate.run_episode`, exactly as
+``agents.benchmark.ceiling`` runs the controllers it must beat (the builtins act through the
+env's default pressure-rate action: Bosch's valve commands -1/0/+1 as rates, no solenoid
+delays; ``agents.evaluate``'s tables run Bosch in the valve mode instead).
 
 Writes ``DIR/benchmark.json`` (one row per policy run and cell: ``policy``, ``run``,
 ``training_seed``, ``split``, ``cell``, ``kind``, ``seed``, ``braking_distance_m``,
 ``ceiling_distance_m``, ``bosch_distance_m``, ``normalised_score`` (0 = Bosch, 1 = ceiling; NaN
 with ``score_note`` where undefined), ``ceiling_efficiency`` (ceiling / distance),
-``ideal_efficiency`` (v0^2/(2 mu g) / distance, the env's ``abs_efficiency``), the lateral
+``friction_limit_ratio`` (v0^2/(2 mu g) / distance, formerly ``abs_efficiency``: not a bound), the lateral
 deviation, lock time, stopping time, ``numerical_failure``), ``DIR/stats.json``,
 ``DIR/benchmark.md`` (per split: the aggregates with 95 % stratified bootstrap CIs, then the
 per-cell distances and scores) and ``DIR/profiles_<split>.png`` (performance profiles).
@@ -60,7 +63,7 @@ PSEUDO = ("ceiling",)
 ROW_KEYS = (
     "policy", "run", "training_seed", "split", "cell", "kind", "seed",
     "braking_distance_m", "ceiling_distance_m", "bosch_distance_m", "normalised_score",
-    "score_note", "ceiling_efficiency", "ideal_efficiency", "lateral_deviation_m",
+    "score_note", "ceiling_efficiency", "friction_limit_ratio", "lateral_deviation_m",
     "final_heading_error_rad", "wheel_lock_time_s", "stopping_time_s", "beats_ceiling",
     "numerical_failure",
 )  # fmt: skip
@@ -186,7 +189,7 @@ def select_cells(splits: list[str], cells_filter: str | None) -> list[BenchCell]
 def _episode(pol, cell: BenchCell) -> dict:
     from agents.evaluate import make_eval_env, run_episode
 
-    env = make_eval_env(pol, cell.env_kwargs, default_mode=True)
+    env = make_eval_env(pol, cell.env_kwargs)  # as agents.benchmark.ceiling runs them
     try:
         return run_episode(env, pol, cell.case())
     finally:
@@ -208,7 +211,7 @@ def _row(group: str, run: Run, cell: BenchCell, ep: dict | None, d_ceil: float, 
     if ep is None:  # the ceiling pseudo-row
         d = d_ceil
         row.update(
-            ideal_efficiency=math.nan, lateral_deviation_m=math.nan,
+            friction_limit_ratio=math.nan, lateral_deviation_m=math.nan,
             final_heading_error_rad=math.nan, wheel_lock_time_s=math.nan,
             stopping_time_s=math.nan, numerical_failure=False,
         )  # fmt: skip
@@ -216,7 +219,9 @@ def _row(group: str, run: Run, cell: BenchCell, ep: dict | None, d_ceil: float, 
         failed = bool(ep["numerical_failure"])
         d = math.nan if failed else ep["braking_distance_m"]
         row.update(
-            ideal_efficiency=math.nan if failed else ep.get("abs_efficiency", math.nan),
+            friction_limit_ratio=math.nan
+            if failed
+            else ep.get("friction_limit_ratio", ep.get("abs_efficiency", math.nan)),
             lateral_deviation_m=ep.get("max_lateral_deviation_m", math.nan),
             final_heading_error_rad=ep.get("final_heading_error_rad", math.nan),
             wheel_lock_time_s=ep.get("wheel_lock_time_s", math.nan),

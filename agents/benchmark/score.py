@@ -12,10 +12,11 @@ gap ``d_bosch - d_ceiling`` is below :data:`MIN_GAP_M` (Bosch already at the cei
 normalise by) or negative (a "ceiling" longer than Bosch is not a ceiling), or an input is not a
 finite positive distance.
 
-``ceiling_efficiency(d, d_ceiling) = d_ceiling / d``: the headline efficiency (1 = the ceiling),
-defined here. It replaces the env's ``abs_efficiency`` = v0^2/(2 mu g) / d, which is not a
-bound (rolling resistance, drag and the load dependence of mu are in the plant: it exceeds 1 on
-snow) and is kept in the rows as ``ideal_efficiency``.
+``ceiling_efficiency(d, d_ceiling) = d_ceiling / d``: the headline efficiency (1 = the ceiling;
+``agents.scores.ceiling_efficiency`` where the installed package has it, else defined here). It
+replaces the env's ``abs_efficiency`` = v0^2/(2 mu g) / d, which is not a bound (rolling
+resistance, drag and the load dependence of mu are in the plant: it exceeds 1 on snow) and is
+kept in the rows as ``friction_limit_ratio``.
 """
 
 from __future__ import annotations
@@ -61,8 +62,15 @@ def normalised_score(d: float, d_bosch: float, d_ceiling: float) -> float:
 
 
 def ceiling_efficiency(d: float, d_ceiling: float) -> float:
-    """``d_ceiling / d``: 1 = the ceiling's stop, 0.5 = twice its distance."""
-    return _distance("ceiling distance", d_ceiling) / _distance("braking distance", d)
+    """``d_ceiling / d``: 1 = the ceiling's stop, 0.5 = twice its distance
+    (``agents.scores.ceiling_efficiency`` where the installed package has it)."""
+    d_ceiling = _distance("ceiling distance", d_ceiling)
+    d = _distance("braking distance", d)
+    try:
+        from agents.scores import ceiling_efficiency as shared
+    except ImportError:
+        return d_ceiling / d
+    return float(shared(d, d_ceiling))
 
 
 def _ceiling_module():
