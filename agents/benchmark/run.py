@@ -46,6 +46,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
 import sys
 import time
 from dataclasses import dataclass
@@ -255,22 +256,28 @@ def benchmark_rows(
                 ) from None
             ceilings[c.key] = math.nan
     bosch = resolve_policy("bosch")
-    d_bosch: dict[str, float] = {}
+    bosch_eps: dict[str, dict] = {}
     rows: list[dict] = []
     t0 = time.perf_counter()
     for c in cells:
         ep = _episode(bosch, c)
         if ep["numerical_failure"]:
             raise ConfigError(f"cell {c.key!r}: the Bosch ABS's episode failed numerically")
-        d_bosch[c.key] = ep["braking_distance_m"]
+        bosch_eps[c.key] = ep
     log(f"bosch: {len(cells)} cells in {time.perf_counter() - t0:.1f} s")
     for g in groups:
         for run in g.runs:
             t0 = time.perf_counter()
             pol = None if g.name in PSEUDO else resolve_policy(run.spec)
             for c in cells:
-                ep = None if pol is None else _episode(pol, c)
-                rows.append(_row(g.name, run, c, ep, ceilings[c.key], d_bosch[c.key]))
+                if pol is None:
+                    ep = None
+                elif run.spec == "bosch":  # the anchor's own episode (deterministic)
+                    ep = bosch_eps[c.key]
+                else:
+                    ep = _episode(pol, c)
+                d_b = bosch_eps[c.key]["braking_distance_m"]
+                rows.append(_row(g.name, run, c, ep, ceilings[c.key], d_b))
             log(f"{g.name} [{run.label}]: {len(cells)} cells in {time.perf_counter() - t0:.1f} s")
     return rows
 
@@ -330,7 +337,10 @@ def markdown(rows: list[dict], splits: list[str], stats, stats_note: str, comman
                 "[95 % CI] | note |",
                 "|---|---|---|---|---|---|---|",
             ]
-            for s in stats[split]:
+            defined = [s for s in stats[split] if s.tasks]
+            if not defined:
+                lines[-2:] = ["Statistics: no cell with a defined normalised score."]
+            for s in defined:
                 note = s.note
                 if s.dropped_cells:
                     note = (note + "; " if note else "") + (
@@ -364,11 +374,18 @@ def markdown(rows: list[dict], splits: list[str], stats, stats_note: str, comman
                 s = _nanmean([r["normalised_score"] for r in rs])
                 cols.append(f"{_fmt(d)} / {_fmt(s)}")
             lines.append(f"| {c} | {kind} | " + " | ".join(cols) + " |")
-        notes = sorted({(r["cell"], r["score_note"]) for r in srows if r["score_note"]})
+        notes: dict[str, list[str]] = {}
+        for r in srows:
+            if r["score_note"] and r["policy"] != "ceiling":
+                cs = notes.setdefault(r["score_note"], [])
+                if r["cell"] not in cs:
+                    cs.append(r["cell"])
         beat = sorted({(r["policy"], r["cell"]) for r in srows if r["beats_ceiling"]})
         if notes:
             lines += ["", "Undefined scores:", ""]
-            lines += [f"* {c}: {n}" for c, n in notes]
+            for n, cs in notes.items():
+                where = ", ".join(cs) if len(cs) <= 4 else f"{len(cs)} cells"
+                lines.append(f"* {where}: {n}")
         if beat:
             lines += ["", "**Shorter than the ceiling** (its optimiser is not done there):", ""]
             lines += [f"* {p} on {c}" for p, c in beat]
@@ -452,7 +469,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    argv_txt = " ".join(sys.argv[1:] if argv is None else argv)
+    argv_txt = shlex.join(sys.argv[1:] if argv is None else argv)
     try:
         splits = parse_splits(args.split)
         groups = parse_policies(args.policy, args.checkpoint)

@@ -99,6 +99,9 @@ def score_fields(d: float, d_bosch: float, d_ceiling: float) -> dict[str, Any]:
     """The score columns of one episode: ``normalised_score`` (NaN if undefined, with
     ``score_note`` the reason), ``ceiling_efficiency``, ``beats_ceiling``."""
     out: dict[str, Any] = {"score_note": ""}
+    if isinstance(d_ceiling, float) and math.isnan(d_ceiling):
+        return {"score_note": "no ceiling for this cell", "normalised_score": math.nan,
+                "ceiling_efficiency": math.nan, "beats_ceiling": False}  # fmt: skip
     try:
         out["normalised_score"] = normalised_score(d, d_bosch, d_ceiling)
     except ScoreUndefined as exc:
