@@ -157,9 +157,15 @@ def test_derived_tyre_files_follow_the_scaling_laws():
         fz = 3700.0 * c["FNOMIN"] / base["FNOMIN"]
         rho = fz / c["VERTICAL_STIFFNESS"]
         assert r0 - rho < float(effective_radius(t, fz)) < r0 - rho / 3
-    # the 205/60R15's effective radius at the BMW's front load: the issue's 0.305 m
+    # the effective radii at the BMW's front static wheel load: the default's 0.334 m (the
+    # ECU's r_nominal) and the issue's 0.305 m for the 205/60R15
+    from abs_gym.params.vehicle import default_vehicle
+
+    fz = float(default_vehicle().static_wheel_loads[0])
     t205 = read_tir(ROOT / "configs" / "tyre" / TEST_OUT_TYRE_FILES[0])
-    assert float(effective_radius(t205, 3700.0)) == pytest.approx(0.305, abs=0.002)
+    assert float(effective_radius(t205, fz)) == pytest.approx(0.305, abs=0.001)
+    t235 = read_tir(ROOT / "configs" / "tyre" / DEFAULT_TYRE_FILE)
+    assert float(effective_radius(t235, fz)) == pytest.approx(0.334, abs=0.001)
 
 
 def test_second_vehicle_is_the_commonroad_ford_escort():
@@ -213,3 +219,12 @@ def test_one_cell_of_each_kind_runs_for_bosch():
 def test_every_test_out_cell_runs(policy):
     for c in test_out_cells():
         _check_row(_run(policy, c), c)
+
+
+@pytest.mark.parametrize("name", ["default", "published", "published_v1", "dagger", "transfer"])
+def test_shipped_training_recipes_sample_inside_train(name):
+    from agents.config import load_train_config
+
+    cfg = load_train_config(ROOT / "configs" / "train" / f"{name}.yaml")
+    TRAIN.check_env_options(cfg.env_kwargs())
+    TRAIN.check_env_options({**cfg.env_kwargs(), **cfg.eval.env_kwargs()})  # its validation
