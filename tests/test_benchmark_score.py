@@ -132,7 +132,9 @@ def _fake_ceiling(monkeypatch, skip: str | None = None):
     """A stand-in ceiling table: 0.9 x v0^2/(2 mu g), below every controller's stop."""
     mod = types.ModuleType("agents.benchmark.ceiling")
 
-    def ceiling_distance(cell):
+    def ceiling_distance(cell, table=None):
+        if table is not None:
+            return json.loads(Path(table).read_text())["cells"][cell.key]["ceiling_distance_m"]
         if skip and skip in cell.key:
             raise ConfigError(f"no ceiling for {cell.key}")
         c = cell_conditions(cell)
@@ -243,3 +245,18 @@ def test_vectorised_bootstrap_matches_the_generic_one():
     y = np.zeros((1, 5))
     _, ci_p = stats.stratified_bootstrap(a, lambda s: stats._poi_fast(s, y), reps=300, seed=7)
     assert stats.percentile_interval(stats._poi_many(b, y)) == pytest.approx(ci_p[:, 0])
+
+
+def test_command_reads_a_given_ceiling_table(tmp_path, monkeypatch):
+    from agents.benchmark.run import main
+
+    _fake_ceiling(monkeypatch)
+    key = "test_in:contact_mass/dry/straight"
+    table = tmp_path / "ceiling.json"
+    table.write_text(json.dumps({"cells": {key: {"ceiling_distance_m": 20.0}}}))
+    out = tmp_path / "out"
+    rc = main(["--policy", "bosch", "--split", "test_in", "--cells", key,
+               "--ceiling-table", str(table), "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    rows = json.loads((out / "benchmark.json").read_text())
+    assert {r["ceiling_distance_m"] for r in rows} == {20.0}

@@ -37,8 +37,9 @@ Statistics: :mod:`agents.benchmark.stats` (needs ``pip install "abs_gym[benchmar
 without rliable the rows and tables are written and the statistics are skipped, saying so.
 
 The cells: :mod:`agents.benchmark.splits` (``--split``: ``test_in``, ``test_out``, ``train`` =
-its validation cells). The ceilings: :func:`agents.benchmark.score.ceiling_distance`; a cell
-without one is an error unless ``--missing-ceiling nan`` (then its scores are NaN).
+its validation cells). The ceilings: :func:`agents.benchmark.score.ceiling_distance` (the
+shipped table, or ``--ceiling-table PATH``); a cell without one is an error unless
+``--missing-ceiling nan`` (then its scores are NaN).
 """
 
 from __future__ import annotations
@@ -237,9 +238,14 @@ def _row(group: str, run: Run, cell: BenchCell, ep: dict | None, d_ceil: float, 
 
 
 def benchmark_rows(
-    groups: list[Group], cells: list[BenchCell], missing_ceiling: str = "error", log=print
+    groups: list[Group],
+    cells: list[BenchCell],
+    missing_ceiling: str = "error",
+    log=print,
+    ceiling_table: Path | None = None,
 ) -> list[dict]:
-    """One row per run of every group and cell (module docstring)."""
+    """One row per run of every group and cell (module docstring); the ceilings from
+    ``ceiling_table`` (a path; None: the shipped table)."""
     from agents.evaluate import resolve_policy
 
     if missing_ceiling not in ("error", "nan"):
@@ -247,7 +253,7 @@ def benchmark_rows(
     ceilings: dict[str, float] = {}
     for c in cells:
         try:
-            ceilings[c.key] = S.ceiling_distance(c)
+            ceilings[c.key] = S.ceiling_distance(c, ceiling_table)
         except ConfigError as exc:
             if missing_ceiling == "error":
                 raise ConfigError(
@@ -459,6 +465,13 @@ def _parser() -> argparse.ArgumentParser:
         help="the model of each run folder found below a group folder (default final)",
     )
     ap.add_argument(
+        "--ceiling-table",
+        type=Path,
+        default=None,
+        help="a ceiling table (python -m agents.benchmark.ceiling --table ...; default: the "
+        "shipped one)",
+    )
+    ap.add_argument(
         "--missing-ceiling",
         choices=["error", "nan"],
         default="error",
@@ -474,7 +487,7 @@ def main(argv: list[str] | None = None) -> int:
         splits = parse_splits(args.split)
         groups = parse_policies(args.policy, args.checkpoint)
         cells = select_cells(splits, args.cells)
-        rows = benchmark_rows(groups, cells, args.missing_ceiling)
+        rows = benchmark_rows(groups, cells, args.missing_ceiling, ceiling_table=args.ceiling_table)
         write_outputs(args.out, rows, splits, f"python -m agents.benchmark {argv_txt}")
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -88,11 +88,14 @@ def _ceiling_module():
     return ceiling
 
 
-def ceiling_distance(cell) -> float:
+def ceiling_distance(cell, table=None) -> float:
     """The ceiling distance [m] of ``cell`` (a :class:`~agents.benchmark.splits.BenchCell`),
-    from :func:`agents.benchmark.ceiling.ceiling_distance` (its shipped table); ConfigError
-    for a cell it has no ceiling for, or when that module is missing."""
-    return float(_ceiling_module().ceiling_distance(cell))
+    from :func:`agents.benchmark.ceiling.ceiling_distance`: its shipped table, or ``table`` (a
+    path); ConfigError for a cell it has no ceiling for, or when that module is missing."""
+    mod = _ceiling_module()
+    if table is None:
+        return float(mod.ceiling_distance(cell))
+    return float(mod.ceiling_distance(cell, table))
 
 
 def score_fields(d: float, d_bosch: float, d_ceiling: float) -> dict[str, Any]:
