@@ -228,3 +228,17 @@ def test_shipped_training_recipes_sample_inside_train(name):
     cfg = load_train_config(ROOT / "configs" / "train" / f"{name}.yaml")
     TRAIN.check_env_options(cfg.env_kwargs())
     TRAIN.check_env_options({**cfg.env_kwargs(), **cfg.eval.env_kwargs()})  # its validation
+
+
+def test_tyre_change_cells_keep_the_default_ecu_radius():
+    from agents.evaluate import make_eval_env, resolve_policy
+
+    pinned = [c for c in test_out_cells() if "ECU 0.334 m" in c.label]
+    assert len(pinned) == 2
+    for c in pinned:
+        assert cell_conditions(c)["tyre_file"] == TEST_OUT_TYRE_FILES[0]
+        env = make_eval_env(resolve_policy("bosch"), c.env_kwargs)
+        try:
+            assert env.unwrapped.core.task.r_nominal == 0.334
+        finally:
+            env.close()

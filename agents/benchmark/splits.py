@@ -13,9 +13,11 @@ plant with no task defaults), as :func:`agents.evaluate.make_eval_env` builds it
   checkpoint or a shipped policy by these, never by the test cells.
 * ``test_in``: the paper's 18 cells (3 tyre models x dry / wet / snow x straight / turn,
   70 km/h, flat road, ideal sensors), seed 1000 (the final table of ``python train.py``).
-* ``test_out``: held-out conditions no recipe may train on (:func:`test_out_cells`, seeds
-  3000 + i), one kind each: ``tyre_size`` (the 205/60R15 and 255/40R18 size variants of the
-  default tyre, configs/tyre/, scripts/derive_tyre_sizes.py), ``vehicle`` (the Ford Escort,
+* ``test_out``: held-out conditions no recipe may train on (:func:`test_out_cells`, 34 cells,
+  seeds 3000 + i), one kind each: ``tyre_size`` (the 205/60R15 and 255/40R18 size variants of
+  the default tyre, configs/tyre/, scripts/derive_tyre_sizes.py; the ECU calibrated as the
+  package calibrates it for the fitted tyre, and two cells with the ECU kept at the default
+  tyre's 0.334 m), ``vehicle`` (the Ford Escort,
   configs/vehicle/ford_escort.yaml), ``mu_speed`` (ice mu 0.15, mu 1.1, 30, 110 and 120 km/h),
   ``rough_road`` (ISO 8608 class C and D roads with the tone-ring wheel-speed sensors),
   ``mu_jump`` and ``split_mu`` (the UN R13-H runs), ``fault`` (sensor, valve and pump faults).
@@ -62,6 +64,8 @@ TEST_OUT_TYRE_FILES = ("pac2002_205_60R15.tir", "pac2002_255_40R18.tir")
 TEST_OUT_VEHICLE_FILES = ("ford_escort.yaml",)
 #: the kinds of condition of the test_out split (docs/benchmark.md)
 TEST_OUT_KINDS = ("tyre_size", "vehicle", "mu_speed", "rough_road", "mu_jump", "split_mu", "fault")
+#: the ECU rolling radius [m] of the default tyre, kept in the "tyre change" cells
+UNCALIBRATED_R_NOMINAL = 0.334
 #: the paper's test speed [km/h] (the env class's default initial speed)
 PAPER_SPEED_KMH = 70.0
 
@@ -448,6 +452,21 @@ def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
                 {},
             )
         )
+    # tyre_size, continued (appended, so the seeds above stay): the 205/60R15 with the ECU kept
+    # at the default tyre's rolling radius (0.334 m), a tyre change the ECU was not told about,
+    # whatever calibration the package applies to the fitted tyre
+    from abs_gym.params.sensors import SensorParams
+
+    for s in ("dry", "wet"):
+        specs.append(
+            (
+                "tyre_size",
+                f"tyre 205/60R15, ECU 0.334 m/{CM}/{s}/straight",
+                {"tyre_model": CM, "surface": s, "manoeuvre": "straight"},
+                {"tyre": _tyre_path(TEST_OUT_TYRE_FILES[0]),
+                 "sensor": SensorParams(kind="ideal", r_nominal=UNCALIBRATED_R_NOMINAL)},
+            )
+        )  # fmt: skip
     return specs
 
 
