@@ -170,6 +170,8 @@ def test_command_writes_the_three_outputs(tmp_path, monkeypatch):
     assert rc == 0
     rows = json.loads((out / "benchmark.json").read_text())
     assert (out / "benchmark.md").exists() and (out / "stats.json").exists()
+    described = json.loads((out / "cells.json").read_text())
+    assert {d["vehicle_file"] for d in described} == {"bmw320i.yaml", "ford_escort.yaml"}
     assert (out / "profiles_test_in.png").stat().st_size > 1000
     cells = {(r["split"], r["cell"]) for r in rows}
     assert ("test_in", "contact_mass/dry/straight") in cells

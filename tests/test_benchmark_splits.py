@@ -242,3 +242,15 @@ def test_tyre_change_cells_keep_the_default_ecu_radius():
             assert env.unwrapped.core.task.r_nominal == 0.334
         finally:
             env.close()
+
+
+def test_cells_are_reproducible_episodes():
+    # a rough road with tone rings draws its profile and sensor noise from the reset seed: the
+    # same cell gives the same episode, another seed another one
+    import dataclasses
+
+    cell = next(c for c in test_out_cells() if c.kind == "rough_road")
+    a, b = _run("bosch", cell), _run("bosch", cell)
+    assert a == b
+    other = _run("bosch", dataclasses.replace(cell, seed=cell.seed + 1))
+    assert other["braking_distance_m"] != a["braking_distance_m"]

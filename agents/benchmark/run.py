@@ -30,7 +30,9 @@ Writes ``DIR/benchmark.json`` (one row per policy run and cell: ``policy``, ``ru
 ``ceiling_distance_m``, ``bosch_distance_m``, ``normalised_score`` (0 = Bosch, 1 = ceiling; NaN
 with ``score_note`` where undefined), ``ceiling_efficiency`` (ceiling / distance),
 ``friction_limit_ratio`` (v0^2/(2 mu g) / distance, formerly ``abs_efficiency``: not a bound), the lateral
-deviation, lock time, stopping time, ``numerical_failure``), ``DIR/stats.json``,
+deviation, lock time, stopping time, ``numerical_failure``), ``DIR/cells.json`` (each cell's
+conditions: tyre model, tyre file, vehicle, mu, speed, manoeuvre, road, sensor, faults, seed),
+``DIR/stats.json``,
 ``DIR/benchmark.md`` (per split: the aggregates with 95 % stratified bootstrap CIs, then the
 per-cell distances and scores) and ``DIR/profiles_<split>.png`` (performance profiles).
 Statistics: :mod:`agents.benchmark.stats` (needs ``pip install "abs_gym[benchmark]"``);
@@ -414,13 +416,16 @@ def _json_safe(obj):
     return obj
 
 
-def write_outputs(out: Path, rows, splits, command: str, log=print) -> None:
-    """``benchmark.json``, ``stats.json``, ``benchmark.md``, ``profiles_<split>.png``."""
+def write_outputs(out: Path, rows, splits, command: str, log=print, cells=None) -> None:
+    """``benchmark.json``, ``cells.json`` (with ``cells``: their conditions), ``stats.json``,
+    ``benchmark.md``, ``profiles_<split>.png``."""
     from agents.benchmark import stats as ST
 
     out.mkdir(parents=True, exist_ok=True)
     splits = [s for s in splits if any(r["split"] == s for r in rows)]
     (out / "benchmark.json").write_text(json.dumps(_json_safe(rows), indent=1) + "\n")
+    if cells is not None:
+        (out / "cells.json").write_text(json.dumps([c.describe() for c in cells], indent=1) + "\n")
     stats, note = stats_for(rows, splits)
     if stats is not None:
         (out / "stats.json").write_text(
@@ -488,7 +493,7 @@ def main(argv: list[str] | None = None) -> int:
         groups = parse_policies(args.policy, args.checkpoint)
         cells = select_cells(splits, args.cells)
         rows = benchmark_rows(groups, cells, args.missing_ceiling, ceiling_table=args.ceiling_table)
-        write_outputs(args.out, rows, splits, f"python -m agents.benchmark {argv_txt}")
+        write_outputs(args.out, rows, splits, f"python -m agents.benchmark {argv_txt}", cells=cells)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
