@@ -262,3 +262,18 @@ def test_command_reads_a_given_ceiling_table(tmp_path, monkeypatch):
     assert rc == 0
     rows = json.loads((out / "benchmark.json").read_text())
     assert {r["ceiling_distance_m"] for r in rows} == {20.0}
+
+
+def test_command_without_rliable_writes_rows_and_says_why(tmp_path, monkeypatch, capsys):
+    from agents.benchmark.run import main
+
+    _fake_ceiling(monkeypatch)
+    monkeypatch.setitem(sys.modules, "rliable", None)  # not installed
+    out = tmp_path / "out"
+    rc = main(["--policy", "bosch", "--split", "test_in", "--cells",
+               "test_in:contact_mass/dry/straight", "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    assert len(json.loads((out / "benchmark.json").read_text())) == 2  # bosch, ceiling
+    assert not (out / "stats.json").exists()
+    assert "abs_gym[benchmark]" in (out / "benchmark.md").read_text()
+    assert "statistics skipped" in capsys.readouterr().out

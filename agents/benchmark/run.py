@@ -25,16 +25,20 @@ policy's own saved ones, then :func:`agents.evaluate.run_episode`, exactly as
 env's default pressure-rate action: Bosch's valve commands -1/0/+1 as rates, no solenoid
 delays; ``agents.evaluate``'s tables run Bosch in the valve mode instead).
 
-Writes ``DIR/benchmark.json`` (one row per policy run and cell: ``policy``, ``run``,
-``training_seed``, ``split``, ``cell``, ``kind``, ``seed``, ``braking_distance_m``,
-``ceiling_distance_m``, ``bosch_distance_m``, ``normalised_score`` (0 = Bosch, 1 = ceiling; NaN
-with ``score_note`` where undefined), ``ceiling_efficiency`` (ceiling / distance),
-``friction_limit_ratio`` (v0^2/(2 mu g) / distance, formerly ``abs_efficiency``: not a bound), the lateral
-deviation, lock time, stopping time, ``numerical_failure``), ``DIR/cells.json`` (each cell's
-conditions: tyre model, tyre file, vehicle, mu, speed, manoeuvre, road, sensor, faults, seed),
-``DIR/stats.json``,
-``DIR/benchmark.md`` (per split: the aggregates with 95 % stratified bootstrap CIs, then the
-per-cell distances and scores) and ``DIR/profiles_<split>.png`` (performance profiles).
+Writes, in ``DIR``:
+
+* ``benchmark.json``: one row per policy run and cell: ``policy``, ``run``, ``training_seed``,
+  ``split``, ``cell``, ``kind``, ``seed``, ``braking_distance_m``, ``ceiling_distance_m``,
+  ``bosch_distance_m``, ``normalised_score`` (0 = Bosch, 1 = ceiling; NaN with ``score_note``
+  where undefined), ``ceiling_efficiency`` (ceiling / distance), ``friction_limit_ratio``
+  (v0^2/(2 mu g) / distance, formerly ``abs_efficiency``: not a bound), the lateral deviation,
+  heading error, lock time, stopping time, ``beats_ceiling``, ``numerical_failure``;
+* ``cells.json``: each cell's conditions (tyre model, tyre file, vehicle, mu, speed,
+  manoeuvre, road, sensor, faults, seed);
+* ``stats.json`` and ``benchmark.md``: per split, the aggregates with 95 % stratified bootstrap
+  CIs, then the per-cell distances and scores;
+* ``profiles_<split>.png``: the performance profiles.
+
 Statistics: :mod:`agents.benchmark.stats` (needs ``pip install "abs_gym[benchmark]"``);
 without rliable the rows and tables are written and the statistics are skipped, saying so.
 
