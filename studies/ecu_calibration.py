@@ -1,7 +1,7 @@
 """ECU calibration study (issue 26, item 1): braking distances of the Bosch ABS and the shipped
 policy for a tyre and an ECU rolling radius.
 
-    python -m studies.ecu_calibration --tyre T.tir --r-nominal 0.305 --cells paper
+    python -m studies.ecu_calibration --tyre configs/tyre/pac2002_205_60R15.tir [--r-nominal 0.334] [--adapt]
 
 ``--r-nominal`` omitted: the env's own calibration (derived from the tyre); with it, the env's
 ECU is set to that radius (``--adapt``: the ECU then adapts it in the lead-in). The Bosch

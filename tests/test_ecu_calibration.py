@@ -1,7 +1,9 @@
 """The ECU's rolling-radius calibration and its online adaptation (issue 26, item 1).
 
-The test tyre ``tests/data/pac2002_205_60R15_test.tir`` is the default tyre's coefficients with
-a 205/60R15's dimensions (unloaded radius 0.3135 m instead of 0.344 m).
+The smaller tyre is the benchmark's 205/60R15 size variant of the default tyre
+(``configs/tyre/pac2002_205_60R15.tir``, ``scripts/derive_tyre_sizes.py``: unloaded radius
+0.3135 m instead of 0.344 m, load capacity and vertical stiffness scaled, Magic Formula
+coefficients unchanged).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from abs_gym.sim.simulator import Simulator
 from agents.baselines import BoschAbsPolicy
 
 ROOT = Path(__file__).resolve().parents[1]
-SMALL = ROOT / "tests" / "data" / "pac2002_205_60R15_test.tir"
+SMALL = ROOT / "configs" / "tyre" / "pac2002_205_60R15.tir"
 SHIPPED = ROOT / "agents" / "pretrained" / "ppo_slip_published"
 STRAIGHT_DRY = {"tyre_model": "contact_mass", "surface": "dry", "manoeuvre": "straight"}
 
@@ -55,10 +57,10 @@ def test_default_tyre_keeps_the_calibrated_radius_exactly():
 def test_radius_follows_the_effective_rolling_radius_of_the_tyre():
     small, default, car = read_tir(SMALL), default_tyre(), default_vehicle()
     r = ecu_rolling_radius(small, car)
-    # the ratio of the PAC2002 effective rolling radii at the static loads (0.3041 / 0.3346)
+    # the ratio of the PAC2002 effective rolling radii at the static loads (0.3049 / 0.3346)
     ratio = static_rolling_radius(small, car) / static_rolling_radius(default, car)
     assert r == pytest.approx(0.334 * ratio, rel=1e-12)
-    # below the unloaded radius by the static deflection (~10 mm for 2.4-2.9 kN on 210 kN/m)
+    # below the unloaded radius by the static deflection (~9 mm for 2.4-2.9 kN)
     assert 0.3135 - 0.012 < r < 0.3135 - 0.008
     # within 0.3 % of the small tyre's own effective radius at the static loads (the default
     # calibration's offset, 0.334 against 0.33464 m)
@@ -129,8 +131,8 @@ def test_radius_adaptation_learns_the_fitted_tyre_in_the_lead_in():
 
 def test_radius_adaptation_averages_the_tone_ring_noise():
     """With tone-ring sensors (tooth-pitch errors, 1 us timer) one reading at brake application
-    scatters the radius by ~0.6 % over seeds; the lead-in's 250 ECU periods bring it to
-    < 0.05 %, within 0.05 % of the ideal sensor's radius."""
+    scatters the radius by ~0.5 % over seeds; the lead-in's 250 ECU periods bring it below
+    0.05 %, within 0.05 % of the ideal sensor's radius."""
     wrong = dict(sensor=SensorParams.tone_ring(r_nominal=0.334), radius_adaptation=True)
     env = _env(tyre=str(SMALL), **wrong)
     r = []
