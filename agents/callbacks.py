@@ -18,7 +18,7 @@ from agents.scores import CRITERION_KEYS, entry_score, validation_scores
 class BoschEvalCallback(BaseCallback):
     """Every ``eval.freq`` steps: the learned policy (deterministic) and the Bosch baseline
     on the same fixed seeds; logs ``eval/distance_vs_bosch`` (sum of braking distances,
-    learned / Bosch), ``eval/abs_efficiency``, ``eval/max_lateral_deviation_m``; saves
+    learned / Bosch), ``eval/friction_limit_ratio``, ``eval/max_lateral_deviation_m``; saves
     ``best/`` when the score of ``eval.criterion`` improves (the total distance ratio, or the
     worst cell's ratio: :func:`validation_scores`; the best value survives ``--resume``).
     Each evaluation appends its per-cell ratios to ``eval_history.jsonl``.
@@ -110,17 +110,17 @@ class BoschEvalCallback(BaseCallback):
         rows = summarise(rows)
         sc = validation_scores(rows, self._bosch_rows())
         ratio = sc["distance_vs_bosch"]
-        eff = sum(r["abs_efficiency"] for r in rows) / len(rows)
+        eff = sum(r["friction_limit_ratio"] for r in rows) / len(rows)
         lat = max(r["max_lateral_deviation_m"] for r in rows)
         self.logger.record("eval/distance_vs_bosch", ratio)
-        self.logger.record("eval/abs_efficiency", eff)
+        self.logger.record("eval/friction_limit_ratio", eff)
         self.logger.record("eval/max_lateral_deviation_m", lat)
         self.logger.record("eval/worst_cell_vs_bosch", sc["worst_cell_vs_bosch"])
         score = sc[CRITERION_KEYS[cfg.eval.criterion]]
         entry = {
             "num_timesteps": n,
             "distance_vs_bosch": ratio,
-            "abs_efficiency": eff,
+            "friction_limit_ratio": eff,
             "worst_cell_vs_bosch": sc["worst_cell_vs_bosch"],
             "criterion": cfg.eval.criterion,
             "score": score,

@@ -2,6 +2,11 @@
 
 Each episode yields one row (:data:`ROW_FIELDS`); :func:`summarise` averages the rows of a
 cell (mean and standard deviation over seeds).
+
+Efficiencies: :func:`friction_limit_ratio` (v0^2 / (2 mu g) / distance, the row's
+``friction_limit_ratio``; old result files call it ``abs_efficiency``, still read) is no bound
+(a stop can beat it); :func:`ceiling_efficiency` (the benchmark's ceiling / distance, 1 = the
+ceiling) is the benchmark's headline efficiency.
 """
 
 from __future__ import annotations
@@ -15,7 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from abs_gym.envs.core import SCORE_METRICS
+from abs_gym.envs.core import LEGACY_METRICS, SCORE_METRICS
+from abs_gym.envs.core import friction_limit_ratio as friction_limit_ratio  # re-exported
+from abs_gym.errors import ConfigError
 from agents.suite import TYRE_MODELS
 
 #: metrics taken from the env's final ``info`` (see AbsBrakingEnv "Episode End")
@@ -31,6 +38,33 @@ ROW_FIELDS = (
     "episode_steps",
     "numerical_failure",
 )
+
+
+def metric(row: dict, name: str) -> Any:
+    """``row[name]``, or its value under the old name (:data:`LEGACY_METRICS`: result files
+    written before the rename hold ``abs_efficiency`` instead of ``friction_limit_ratio``)."""
+    if name in row:
+        return row[name]
+    for old, new in LEGACY_METRICS.items():
+        if new == name and old in row:
+            return row[old]
+    raise KeyError(name)
+
+
+def ceiling_efficiency(distance: float, ceiling: float) -> float:
+    """The ceiling's efficiency of a stop, ``ceiling / distance``: 1 = as short as the
+    benchmark's ceiling of the cell (``agents.benchmark.ceiling``), below 1 longer. It replaces
+    :func:`friction_limit_ratio` as the headline efficiency. ConfigError unless both are
+    positive and finite."""
+    try:
+        d, c = float(distance), float(ceiling)
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"ceiling_efficiency needs numbers, got {distance!r}, {ceiling!r}") from e
+    if not (math.isfinite(d) and d > 0 and math.isfinite(c) and c > 0):
+        raise ConfigError(
+            f"ceiling_efficiency needs positive finite distances, got distance {d!r}, ceiling {c!r}"
+        )
+    return c / d
 
 
 def summarise(rows: Sequence[dict]) -> list[dict]:
@@ -50,7 +84,7 @@ def summarise(rows: Sequence[dict]) -> list[dict]:
             "episodes": len(rs),
         }
         for m in (*METRICS, "mean_return"):
-            v = np.array([r[m] for r in rs], dtype=float)
+            v = np.array([metric(r, m) for r in rs], dtype=float)
             d[m] = float(np.mean(v))
             d[m + "_std"] = float(np.std(v))
         d["numerical_failures"] = int(sum(r["numerical_failure"] for r in rs))
@@ -78,7 +112,7 @@ def compare_table(rows: Sequence[dict]) -> str:
                 parts.append("-")
                 continue
             parts.append(
-                f"{r['braking_distance_m']:.2f} ± {r['braking_distance_m_std']:.2f} ({r['abs_efficiency']:.3f}) / {r['max_lateral_deviation_m']:.2f}"
+                f"{r['braking_distance_m']:.2f} ± {r['braking_distance_m_std']:.2f} ({r['friction_limit_ratio']:.3f}) / {r['max_lateral_deviation_m']:.2f}"
             )
         lines.append(f"| {cell[0]} | {cell[1]} | {cell[2]} | " + " | ".join(parts) + " |")
     return "\n".join(lines)
@@ -87,7 +121,7 @@ def compare_table(rows: Sequence[dict]) -> str:
 #: columns of the score table (Markdown): (header, summary key, format, not in the straight stop)
 SCORE_COLUMNS = (
     ("braking distance m", "braking_distance_m", "{:.2f} ± {:.2f}", False),
-    ("ABS efficiency", "abs_efficiency", "{:.3f}", False),
+    ("v²/(2μg) / distance", "friction_limit_ratio", "{:.3f}", False),
     ("stopping time s", "stopping_time_s", "{:.2f}", False),
     ("max lat. dev. m", "max_lateral_deviation_m", "{:.2f}", True),
     ("final heading err. deg", "final_heading_error_rad", "{:.1f}", True),

@@ -47,12 +47,12 @@ def build_matrix(
             rows = summarise(
                 evaluate_policy(pol, suite)  # the env kwargs saved with the policy
             )
-            eff = sum(r["abs_efficiency"] for r in rows) / len(rows)
+            eff = sum(r["friction_limit_ratio"] for r in rows) / len(rows)
             ratio = sum(r["braking_distance_m"] for r in rows) / sum(
                 r["braking_distance_m"] for r in b
             )
             cells[(tr_tyre, ev_tyre)] = {
-                "abs_efficiency": eff,
+                "friction_limit_ratio": eff,
                 "distance_vs_bosch": ratio,
                 "rows": rows,
             }
@@ -67,16 +67,16 @@ def matrix_markdown(result: dict, trained: list[str]) -> str:
         parts = []
         for ev in TYRES:
             c = cells[(tr, ev)]
-            parts.append(f"{c['abs_efficiency']:.3f} ({c['distance_vs_bosch']:.3f})")
+            parts.append(f"{c['friction_limit_ratio']:.3f} ({c['distance_vs_bosch']:.3f})")
         lines.append(f"| {tr} | " + " | ".join(parts) + " |")
     beff = []
     for ev in TYRES:
         b = result["bosch"][ev]
-        beff.append(f"{sum(r['abs_efficiency'] for r in b) / len(b):.3f} (1)")
+        beff.append(f"{sum(r['friction_limit_ratio'] for r in b) / len(b):.3f} (1)")
     lines.append("| *Bosch ABS* | " + " | ".join(beff) + " |")
     return (
         "\n".join(lines)
-        + "\n\nEach cell: mean ABS efficiency (ideal distance / braking distance) over the "
+        + "\n\nEach cell: mean friction-limit ratio (ideal distance v0^2/(2 mu g) / braking distance; formerly 'ABS efficiency') over the "
         "surfaces x manoeuvres, and in brackets the summed braking distance relative to the "
         "Bosch baseline on the same episodes (< 1: shorter than Bosch).\n"
     )

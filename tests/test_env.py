@@ -139,7 +139,7 @@ def test_distance_terms_sum_to_distance_ratio():
     assert te and info["stopped"]
     assert -s == pytest.approx(info["braking_distance_m"] / info["ideal_distance_m"], rel=1e-9)
     # locked wheels: longer than the ideal distance, and the lock counted
-    assert info["abs_efficiency"] < 0.9 and info["wheel_lock_time_s"] > 0.3
+    assert info["friction_limit_ratio"] < 0.9 and info["wheel_lock_time_s"] > 0.3
 
 
 def test_bad_actions():

@@ -57,7 +57,7 @@ def _fake_rows():
                     seed=seed,
                     braking_distance_m=d + dd,
                     ideal_distance_m=24.0,
-                    abs_efficiency=24.0 / (d + dd),
+                    friction_limit_ratio=24.0 / (d + dd),
                     final_heading_error_rad=math.radians(2.0),
                     numerical_failure=False,
                 )

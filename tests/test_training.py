@@ -511,7 +511,7 @@ def _val_rows(dists, policy="learned"):
             "surface": s,
             "manoeuvre": m,
             "braking_distance_m": d,
-            "abs_efficiency": 0.9,
+            "friction_limit_ratio": 0.9,
             "max_lateral_deviation_m": 1.0,
         }
         for (t, s, m), d in zip(cells, dists, strict=True)

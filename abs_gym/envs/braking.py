@@ -122,10 +122,11 @@ class AbsBrakingEnv(gym.Env):
     ``info["error"]`` (the observation stays finite); ``reset()`` is then required. A reset
     whose lead-in fails numerically raises SimulationError (the batched envs re-draw that row
     instead and report it in ``info["reset_redraws"]``, ``info["reset_errors"]``). At the end
-    ``info`` holds the score: ``braking_distance_m``, ``ideal_distance_m``, ``abs_efficiency``
-    (ideal / actual), ``stopping_time_s``, ``max_lateral_deviation_m``,
-    ``final_heading_error_rad``, ``wheel_lock_time_s`` (mean over the four wheels of the time
-    spent with slip below -0.5 while faster than 3 m/s), ``episode_return``.
+    ``info`` holds the score: ``braking_distance_m``, ``ideal_distance_m``,
+    ``friction_limit_ratio`` (ideal / actual; also under its old name ``abs_efficiency``),
+    ``stopping_time_s``, ``max_lateral_deviation_m``, ``final_heading_error_rad``,
+    ``wheel_lock_time_s`` (mean over the four wheels of the time spent with slip below -0.5
+    while faster than 3 m/s), ``episode_return``.
 
     ## Arguments
     ``gymnasium.make("abs_gym/AbsBraking-v3", **kwargs)``. The defaults below are the class's

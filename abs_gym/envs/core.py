@@ -60,16 +60,29 @@ DEFAULT_DECISION_PERIOD = {
 SCORE_METRICS = (
     "braking_distance_m",
     "ideal_distance_m",
-    "abs_efficiency",
+    "friction_limit_ratio",
     "stopping_time_s",
     "max_lateral_deviation_m",
     "final_heading_error_rad",
     "wheel_lock_time_s",
 )
+#: old names of score keys, still in ``info`` (as aliases) and read from old result files:
+#: ``abs_efficiency`` was v0^2 / (2 mu g) / distance, which is no bound (rolling resistance,
+#: drag and the load dependence of mu are in the plant: it reaches 1.005), so it is now
+#: ``friction_limit_ratio``; the benchmark's efficiency is the ceiling's
+#: (``agents.benchmark.ceiling.ceiling_efficiency``)
+LEGACY_METRICS = {"abs_efficiency": "friction_limit_ratio"}
 FINAL_FLAGS = ("stopped", "numerical_failure")
 #: re-draws of one row in one reset before its options count as unable to make an episode
 MAX_REDRAWS = 16
 _TERM_KEYS = tuple(f"reward_{name}" for name in K.TERM_NAMES)
+
+
+def friction_limit_ratio(distance: float, ideal_distance: float) -> float:
+    """``ideal_distance / distance``: the stop's length against the friction limit v0^2 /
+    (2 mu_peak g) of a point mass (formerly ``abs_efficiency``; not a bound: drag, rolling
+    resistance and the load dependence of mu let a stop reach it). NaN when ``distance <= 0``."""
+    return ideal_distance / distance if distance > 0 else float("nan")
 
 
 def manoeuvre_scenarios(
@@ -544,7 +557,7 @@ class BrakingCore:
         out = {
             "braking_distance_m": dist,
             "ideal_distance_m": d_ideal,
-            "abs_efficiency": d_ideal / dist if dist > 0 else float("nan"),
+            "friction_limit_ratio": friction_limit_ratio(dist, d_ideal),
             "stopping_time_s": float(x[S.S_T] - e[K.E_T0]),
             "max_lateral_deviation_m": float(e[K.E_MAXLAT]),
             "final_heading_error_rad": float(e[K.E_HEAD]),
@@ -554,6 +567,8 @@ class BrakingCore:
             "numerical_failure": bool(self.failed[i]),
             "faults": [f.describe() for f in self.choices[i].faults],
         }
+        for old, new in LEGACY_METRICS.items():
+            out[old] = out[new]
         if self.failed[i]:
             out["error"] = self.errors[i]
         return out

@@ -39,10 +39,10 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from abs_gym.envs import kernel as K
-from abs_gym.envs.core import FINAL_FLAGS, SCORE_METRICS, BrakingCore
+from abs_gym.envs.core import FINAL_FLAGS, LEGACY_METRICS, SCORE_METRICS, BrakingCore
 from abs_gym.envs.options import override
 
-FINAL_KEYS = (*SCORE_METRICS, "episode_return", *FINAL_FLAGS)
+FINAL_KEYS = (*SCORE_METRICS, *LEGACY_METRICS, "episode_return", *FINAL_FLAGS)
 CHOICE_KEYS = ("tyre_model", "surface", "manoeuvre", "mu", "road", "cell", "sensor", "faults")
 
 
