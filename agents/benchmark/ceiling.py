@@ -59,6 +59,7 @@ from typing import Any
 
 import numpy as np
 
+from abs_gym.envs.task import G
 from abs_gym.errors import ConfigError
 from agents.benchmark.splits import BenchCell, split_cells
 from agents.scores import ceiling_efficiency as ceiling_efficiency  # re-exported
@@ -93,7 +94,7 @@ class CeilingConfig:
     runs from the best point when a reference controller is still shorter."""
 
     knots: int = 6
-    budget: int = 1500
+    budget: int = 2000
     popsize: int = 24
     sigma0: float = 0.25
     slip_max: float = 0.4
@@ -356,10 +357,14 @@ def compute_ceiling(
     ``references``: the controllers whose distance it must not exceed (their rows are in the
     entry); with ``require_below`` a ceiling longer than any of them raises ConfigError (the
     search is not done: give it more budget)."""
-    import cma
-
     cell = _check_cell(cell)
     config = config or CeilingConfig()
+    try:
+        import cma
+    except ImportError as e:  # pragma: no cover - depends on the install
+        raise ConfigError(
+            "the ceiling search needs cma (CMA-ES): pip install 'abs_gym[benchmark]'"
+        ) from e
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     names = list(dict.fromkeys(["bosch", *references, *config.warm_start]))
     runs_ref = reference_runs(cell, names)
@@ -458,6 +463,9 @@ def compute_ceiling(
         "lateral_bound_m": lat_bound,
         "wheel_lock_time_s": row["wheel_lock_time_s"],
         "stopping_time_s": row["stopping_time_s"],
+        "initial_speed_mps": ev.v0,
+        "mu_peak": ev.mu,
+        "ideal_distance_m": ev.v0**2 / (2.0 * ev.mu * G),
         "schedule": {
             "speed_fraction_knots": [float(v) for v in ev.u_knots],
             "slip_targets": [[float(v) for v in w] for w in best["sched"]],
@@ -477,8 +485,8 @@ def compute_ceiling(
         "wall_s": round(time.perf_counter() - t_wall, 2),
         "cpu_s": round(time.process_time() - t_cpu, 2),
         "config": dataclasses.asdict(config),
-        "env_kwargs": {**cell.env_kwargs, **config.env_kwargs()},
-        "options": cell.options,
+        "env_kwargs": _jsonable({**cell.env_kwargs, **config.env_kwargs()}),
+        "options": _jsonable(cell.options),
         "seed": cell.seed,
         "plant_id": _plant_id(),
     }
@@ -496,6 +504,30 @@ def compute_ceiling(
             "the search is not done (give it more --budget)"
         )
     return entry
+
+
+def _jsonable(obj: Any) -> Any:
+    """``obj`` as JSON data (dataclasses as dicts, paths as strings, anything else by repr):
+    the table records a cell's options and env kwargs for the reader, the cell itself is
+    rebuilt from its key."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (str, int, float, bool)) or obj is None:
+        return obj
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        try:
+            return {"type": type(obj).__name__, **_jsonable(dataclasses.asdict(obj))}
+        except TypeError:
+            pass
+    return repr(obj)
 
 
 def _plant_id() -> str:
@@ -590,6 +622,38 @@ def _write_table(path: Path, entries: dict[str, dict]) -> None:
     os.replace(tmp, path)
 
 
+def table_markdown(table: dict | str | Path | None = None, split: str | None = None) -> str:
+    """The table as Markdown: per cell the ceiling, each stored controller's distance with its
+    ceiling efficiency (ceiling / distance), the lateral deviation against its bound, cost."""
+    data = table if isinstance(table, dict) else load_ceiling_table(table)
+    names = (("bosch", "Bosch"), ("ideal_slip", "oracle"), ("pretrained", "shipped policy"),
+             ("no_abs", "no ABS"))  # fmt: skip
+    lines = [
+        "| cell | ceiling m | "
+        + " | ".join(f"{t} m (eff.)" for _, t in names)
+        + " | ceiling lat. dev. m (bound) | evaluations | wall s | CPU s |",
+        "|---|---|" + "---|" * len(names) + "---|---|---|---|",
+    ]
+    for key, e in data["cells"].items():
+        if split is not None and e.get("split") != split:
+            continue
+        d = e["ceiling_distance_m"]
+        parts = []
+        for k, _ in names:
+            r = e["references"].get(k)
+            if r is None:
+                parts.append("-")
+            else:
+                x = r["braking_distance_m"]
+                parts.append(f"{x:.2f} ({ceiling_efficiency(x, d):.3f})")
+        lines.append(
+            f"| {e.get('label', key)} | {d:.2f} | " + " | ".join(parts) + " | "
+            f"{e['max_lateral_deviation_m']:.2f} ({e['lateral_bound_m']:.2f}) | "
+            f"{e['evaluations']} | {e['wall_s']:.0f} | {e['cpu_s']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -645,6 +709,8 @@ def main(argv: list[str] | None = None) -> int:
             f"| {e['cpu_s']:.1f} |",
             flush=True,
         )
+    print()
+    print(table_markdown(args.table, split=args.split))
     return 0
 
 
