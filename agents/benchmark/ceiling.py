@@ -74,6 +74,9 @@ REFERENCE_POLICIES = ("bosch", "ideal_slip", "no_abs", "pretrained")
 LAT_FLOOR_M = 0.05
 #: CMA-ES's penalty per metre of lateral deviation above the bound [m of distance per m]
 LAT_PENALTY = 200.0
+#: the smallest slip-target magnitude of the search (a wheel can still be left unbraked: the
+#: inner loop releases it fully while its slip is above the target)
+SLIP_MIN = 0.002
 #: the objective of a candidate whose episode failed numerically or did not stop [m]
 FAIL_PENALTY = 1.0e4
 TABLE_VERSION = 1
@@ -182,14 +185,25 @@ class ScheduleEvaluator:
         """The oracle's slip targets per wheel (0.75 x the peak-friction slip)."""
         return np.clip(0.75 * self.kappa_peak, 0.01, self.config.slip_max)
 
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The optimiser's box per coordinate: slip targets from :data:`SLIP_MIN` to
+        ``slip_max``."""
+        lo = np.repeat(np.log(SLIP_MIN / self.base), self.config.knots)
+        hi = np.repeat(np.log(self.config.slip_max / self.base), self.config.knots)
+        return lo, hi
+
     def to_schedule(self, x: np.ndarray) -> np.ndarray:
         """Optimiser coordinates (4 * knots,) -> slip targets (4, knots)."""
         x = np.asarray(x, dtype=float).reshape(4, self.config.knots)
-        return np.clip(self.base[:, None] * np.exp(x), 0.0, self.config.slip_max)
+        return np.clip(self.base[:, None] * np.exp(x), SLIP_MIN, self.config.slip_max)
 
     def to_coords(self, sched: np.ndarray) -> np.ndarray:
-        s = np.clip(np.asarray(sched, dtype=float), 1e-3, self.config.slip_max)
-        return np.log(s / self.base[:, None]).ravel()
+        s = np.asarray(sched, dtype=float)
+        x = np.log(np.clip(s, SLIP_MIN, self.config.slip_max) / self.base[:, None]).ravel()
+        lo, hi = self.bounds
+        margin = 1e-6 * (hi - lo)
+        return np.clip(x, lo + margin, hi - margin)
 
     def evaluate(self, schedules: Sequence[np.ndarray]) -> list[dict]:
         """One episode per schedule; a row per schedule: distance, lateral deviation, lock time,
@@ -299,11 +313,11 @@ def reference_runs(cell: BenchCell, names: Sequence[str] = REFERENCE_POLICIES) -
 
 def fit_schedule(trace: dict, u_knots: np.ndarray, v0: float, slip_max: float) -> np.ndarray:
     """A controller's true slip per wheel over v / v0 fitted to the knots (least squares on
-    the piecewise-linear hat functions; the last 3 % of the speed, where the inner loops lock
-    the wheels, is left out)."""
+    the piecewise-linear hat functions; the last 2.5 m/s, where the inner loops apply full
+    pressure, is left out)."""
     frac = np.asarray(trace["speed"], dtype=float) / v0
     slip = np.abs(np.asarray(trace["slip"], dtype=float))
-    keep = (frac > 0.03) & (frac <= 1.0)
+    keep = (frac > max(0.03, 2.5 / v0)) & (frac <= 1.0)
     frac, slip = frac[keep], slip[keep]
     k = len(u_knots)
     if len(frac) < k:
@@ -424,7 +438,7 @@ def compute_ceiling(
                         "popsize": config.popsize,
                         "seed": 1 + int(config.seed) * 1009 + len(runs),
                         "verbose": -9,
-                        "bounds": [-3.0, math.log(config.slip_max / 0.01)],
+                        "bounds": [list(ev.bounds[0]), list(ev.bounds[1])],
                         "tolfun": 1e-4,
                         "tolx": 1e-5,
                     },
