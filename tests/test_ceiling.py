@@ -128,6 +128,12 @@ def test_bad_input(table, tmp_path):
         C.compute_ceiling("test_in:contact_mass/dry/turn")
     with pytest.raises(ConfigError, match="no cells nope"):
         C.main(["--split", "test_in", "--cells", "nope", "--table", str(tmp_path / "t.json")])
+    with pytest.raises(ConfigError, match="budget"):
+        C.main(["--split", "test_in", "--budget", "-5", "--table", str(tmp_path / "t.json")])
+    with pytest.raises(
+        ConfigError, match="'test_out:tyre 205/60R15/x'.*--cells 'tyre 205/60R15/x'"
+    ):
+        C.ceiling_distance("test_out:tyre 205/60R15/x", missing)
     with pytest.raises(ConfigError, match="unknown split"):
         C.main(["--split", "validation", "--table", str(tmp_path / "t.json")])
 

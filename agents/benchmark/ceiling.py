@@ -51,6 +51,7 @@ import dataclasses
 import json
 import math
 import os
+import shlex
 import sys
 import time
 from collections.abc import Sequence
@@ -612,7 +613,9 @@ def ceiling_entry(cell: BenchCell | str, table: dict | str | Path | None = None)
         raise ConfigError(
             f"the ceiling table has no entry for cell {key!r}; compute it with "
             + CMD.format(
-                split=split or "test_in", label=label or key, table=where or TABLE_PATH.name
+                split=split or "test_in",
+                label=shlex.quote(label or key),
+                table=shlex.quote(where or "agents/benchmark/ceiling_table.json"),
             )
         )
     return e
