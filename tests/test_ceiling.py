@@ -109,6 +109,10 @@ def test_bad_input(table, tmp_path):
                        r"python -m agents.benchmark.ceiling --split test_in --cells "
                        r"contact_mass/dry/turn"):  # fmt: skip
         C.ceiling_distance("test_in:contact_mass/dry/turn", missing)
+    above = {"cells": {"test_in:x": {"ceiling_distance_m": 30.0, "below_all_references": False,
+                                     "references": {"bosch": {"braking_distance_m": 29.0}}}}}  # fmt: skip
+    with pytest.raises(ConfigError, match="longer than bosch 29.000 m: not a ceiling"):
+        C.ceiling_distance("test_in:x", above)
     with pytest.raises(ConfigError, match="no ceiling table"):
         C.load_ceiling_table(tmp_path / "none.json")
     bad = tmp_path / "bad.json"

@@ -618,6 +618,17 @@ def ceiling_entry(cell: BenchCell | str, table: dict | str | Path | None = None)
                 table=shlex.quote(where or "agents/benchmark/ceiling_table.json"),
             )
         )
+    if not e.get("below_all_references", True):
+        longer = {
+            k: r["braking_distance_m"]
+            for k, r in e.get("references", {}).items()
+            if r["braking_distance_m"] < e["ceiling_distance_m"]
+        }
+        raise ConfigError(
+            f"the ceiling table's entry for cell {key!r} ({e['ceiling_distance_m']:.3f} m) is "
+            f"longer than {', '.join(f'{k} {v:.3f} m' for k, v in longer.items())}: not a "
+            "ceiling (its search is not done; recompute it with a larger --budget)"
+        )
     return e
 
 
@@ -641,7 +652,8 @@ def _write_table(path: Path, entries: dict[str, dict]) -> None:
 
 def table_markdown(table: dict | str | Path | None = None, split: str | None = None) -> str:
     """The table as Markdown: per cell the ceiling, each stored controller's distance with its
-    ceiling efficiency (ceiling / distance), the lateral deviation against its bound, cost."""
+    ceiling efficiency (ceiling / distance), the lateral deviation against its bound, cost.
+    ``(!)``: an entry that a reference controller beats (written with ``--allow-above``)."""
     data = table if isinstance(table, dict) else load_ceiling_table(table)
     names = (("bosch", "Bosch"), ("ideal_slip", "oracle"), ("pretrained", "shipped policy"),
              ("no_abs", "no ABS"))  # fmt: skip
@@ -664,7 +676,9 @@ def table_markdown(table: dict | str | Path | None = None, split: str | None = N
                 x = r["braking_distance_m"]
                 parts.append(f"{x:.2f} ({ceiling_efficiency(x, d):.3f})")
         lines.append(
-            f"| {e.get('label', key)} | {d:.2f} | " + " | ".join(parts) + " | "
+            f"| {e.get('label', key)} | {d:.2f}{'' if e.get('below_all_references', True) else ' (!)'} | "
+            + " | ".join(parts)
+            + " | "
             f"{e['max_lateral_deviation_m']:.2f} ({e['lateral_bound_m']:.2f}) | "
             f"{e['evaluations']} | {e['wall_s']:.0f} | {e['cpu_s']:.0f} |"
         )
