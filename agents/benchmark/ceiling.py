@@ -695,6 +695,12 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0, help="optimiser seed")
     ap.add_argument("--knots", type=int, default=CeilingConfig.knots)
     ap.add_argument("--popsize", type=int, default=CeilingConfig.popsize)
+    ap.add_argument(
+        "--slip-max",
+        type=float,
+        default=CeilingConfig.slip_max,
+        help="the largest slip-target magnitude (1: the search may lock a wheel)",
+    )
     ap.add_argument("--table", type=Path, required=True, help="the table to create / update")
     ap.add_argument(
         "--allow-above",
@@ -716,7 +722,11 @@ def main(argv: list[str] | None = None) -> int:
             )
         cells = [c for c in cells if c.label in args.cells]
     config = CeilingConfig(
-        budget=args.budget, seed=args.seed, knots=args.knots, popsize=args.popsize
+        budget=args.budget,
+        seed=args.seed,
+        knots=args.knots,
+        popsize=args.popsize,
+        slip_max=args.slip_max,
     )
     print(
         "| cell | ceiling m | Bosch m | oracle m | pretrained m | no ABS m | lat. m (bound) "
