@@ -696,6 +696,13 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--knots", type=int, default=CeilingConfig.knots)
     ap.add_argument("--popsize", type=int, default=CeilingConfig.popsize)
     ap.add_argument(
+        "--warm-start",
+        nargs="*",
+        default=list(CeilingConfig.warm_start),
+        help="controllers whose trajectories start the search (bosch, ideal_slip, no_abs, "
+        "pretrained or a policy path)",
+    )
+    ap.add_argument(
         "--slip-max",
         type=float,
         default=CeilingConfig.slip_max,
@@ -727,6 +734,7 @@ def main(argv: list[str] | None = None) -> int:
         knots=args.knots,
         popsize=args.popsize,
         slip_max=args.slip_max,
+        warm_start=tuple(args.warm_start),
     )
     print(
         "| cell | ceiling m | Bosch m | oracle m | pretrained m | no ABS m | lat. m (bound) "
