@@ -94,8 +94,10 @@ class CeilingConfig:
     ``slip_max``: the largest slip-target magnitude; ``decision_period`` [s]: how often the
     schedule's target is updated (the inner loop runs every 2 ms); ``seed``: the optimiser's
     seed; ``warm_start``: controllers whose trajectories start the search (``bosch``,
-    ``ideal_slip``, ``no_abs``, ``pretrained`` or a policy path); ``restarts``: extra CMA-ES
-    runs from the best point when a reference controller is still shorter."""
+    ``ideal_slip``, ``no_abs``, ``pretrained`` or a policy path); ``restarts``: extensions of
+    the budget from the best point while a reference controller is still shorter; ``starts``:
+    independent runs of the budget from the warm start (other seeds; the best of all
+    candidates is the ceiling)."""
 
     knots: int = 6
     budget: int = 2000
@@ -108,6 +110,7 @@ class CeilingConfig:
     seed: int = 0
     warm_start: tuple = ("ideal_slip", "bosch", "pretrained")
     restarts: int = 2
+    starts: int = 1
 
     def __post_init__(self):
         checks = (
@@ -115,6 +118,7 @@ class CeilingConfig:
             ("budget", self.budget, 0, 10**7),
             ("popsize", self.popsize, 4, 4096),
             ("restarts", self.restarts, 0, 100),
+            ("starts", self.starts, 1, 100),
         )
         for name, v, lo, hi in checks:
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
@@ -420,7 +424,12 @@ def compute_ceiling(
         # the budget, then (while a reference controller is still shorter) up to `restarts`
         # extensions of the same size; within each, CMA-ES restarts from the best point with
         # half the step when it stops early
-        for phase in range(config.restarts + 1):
+        # `starts` independent runs of the budget from the warm start (other seeds), then the
+        # extensions
+        x_warm = ev.to_coords(best["sched"]) if best["sched"] is not None else x0
+        plan = [(0, k) for k in range(config.starts)]
+        plan += [(p, 0) for p in range(1, config.restarts + 1)]
+        for phase, start in plan:
             if (
                 phase > 0
                 and best["row"] is not None
@@ -429,9 +438,13 @@ def compute_ceiling(
                 break
             used = 0
             sigma = config.sigma0 / (1 + phase)
+            first = True
             while used + config.popsize <= config.budget:
-                if best["sched"] is not None:
+                if start > 0 and first:
+                    x0 = x_warm
+                elif best["sched"] is not None:
                     x0 = ev.to_coords(best["sched"])
+                first = False
                 es = cma.CMAEvolutionStrategy(
                     x0,
                     sigma,
@@ -458,6 +471,7 @@ def compute_ceiling(
                 runs.append(
                     {
                         "phase": phase,
+                        "start": start,
                         "sigma0": sigma,
                         "evaluations": used - n0,
                         "stop": sorted(es.stop()),
@@ -696,6 +710,12 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--knots", type=int, default=CeilingConfig.knots)
     ap.add_argument("--popsize", type=int, default=CeilingConfig.popsize)
     ap.add_argument(
+        "--starts",
+        type=int,
+        default=CeilingConfig.starts,
+        help="independent CMA-ES runs of the budget each (the best is the ceiling)",
+    )
+    ap.add_argument(
         "--warm-start",
         nargs="*",
         default=list(CeilingConfig.warm_start),
@@ -735,6 +755,7 @@ def main(argv: list[str] | None = None) -> int:
         popsize=args.popsize,
         slip_max=args.slip_max,
         warm_start=tuple(args.warm_start),
+        starts=args.starts,
     )
     print(
         "| cell | ceiling m | Bosch m | oracle m | pretrained m | no ABS m | lat. m (bound) "
