@@ -81,8 +81,30 @@ def test_ceiling_beats_the_controllers_in_every_test_in_cell(table):
             assert d <= row["braking_distance_m"], (key, name, row["braking_distance_m"], d)
 
 
+def test_every_entry_is_a_ceiling(table):
+    """Every entry of the shipped table (test_in and test_out): shorter than each reference
+    controller stored with it, within its lateral bound, with a schedule of the right shape."""
+    assert len(table["cells"]) >= len(CELLS)
+    for key, e in table["cells"].items():
+        assert e["below_all_references"] is True, key
+        assert set(e["references"]) >= {"bosch", "ideal_slip", "no_abs", "pretrained"}, key
+        for name, r in e["references"].items():
+            assert e["ceiling_distance_m"] <= r["braking_distance_m"], (key, name)
+        assert e["max_lateral_deviation_m"] <= e["lateral_bound_m"], key
+        k = e["config"]["knots"]
+        assert len(e["schedule"]["slip_targets"]) == 4, key
+        assert all(len(w) == k for w in e["schedule"]["slip_targets"]), key
+        assert C.ceiling_distance(key, table) == e["ceiling_distance_m"]
+
+
 @pytest.mark.parametrize(
-    "key", ["test_in:modified_string/dry/straight", "test_in:stretched_string/wet/turn"]
+    "key",
+    [
+        "test_in:modified_string/dry/straight",
+        "test_in:stretched_string/wet/turn",
+        "test_out:contact_mass/split_mu",
+        "test_out:modified_string/dry/straight/inlet_stuck FR",
+    ],
 )
 def test_replay_reproduces_the_stored_distance(table, key):
     e = table["cells"][key]
