@@ -1,7 +1,9 @@
 """The benchmark's ceiling: the shortest stop found for a cell with full knowledge.
 
     python -m agents.benchmark.ceiling --split test_in --table agents/benchmark/ceiling_table.json
-    python -m agents.benchmark.ceiling --split test_in --cells mf_lanes/dry/turn --budget 3000 \\
+    python -m agents.benchmark.ceiling --split test_in --cells contact_mass/snow/turn \\
+        --budget 3000 --starts 2 --table out/ceiling.json
+    python -m agents.benchmark.ceiling --split test_out --cells "contact_mass/split_mu" \\
         --table out/ceiling.json
 
 The ceiling of a :class:`~agents.benchmark.splits.BenchCell` is the shortest braking distance
@@ -14,7 +16,10 @@ the plant. It is found by numerical optimisation through the same simulator:
   modulator (valves, pump, hydraulic rate limits and every hydraulic fault of the cell stay in
   force; the ECU's wheel-speed sensors do not limit it). The cell's own plant options
   (``env_kwargs``: tyre file, vehicle, sensors, faults) and episode (``options``, ``seed``) are
-  those of the benchmark's episodes.
+  those of the benchmark's episodes. The target is updated every 2 ms with a phase lead
+  (``lead_s`` x the slip's rate of growth is subtracted), which damps the inner loop's limit
+  cycle on the true slip (docs/benchmark_ceiling.md). Targets are capped at ``slip_max`` (0.4:
+  no wheel lock unless ``slip_max=1``).
 * **Parameterisation**: per wheel, ``knots`` slip-target magnitudes at equally spaced fractions
   of the initial speed (``v / v0`` = 1 ... 0), interpolated linearly in ``v / v0`` (the true
   speed): ``4 x knots`` numbers. The optimiser's coordinates are the logarithms of the targets
@@ -22,14 +27,16 @@ the plant. It is found by numerical optimisation through the same simulator:
   0 is the oracle's schedule and one unit of step size is a relative change.
 * **Optimiser**: CMA-ES (:mod:`cma`, Hansen 2016) with a fixed seed; each generation's
   candidates are evaluated as the rows of one batched env (``gymnasium.make_vec``), i.e. one
-  numba call per 10 ms step for the whole population.
+  numba call per 2 ms step for the whole population. When CMA-ES stops early it restarts
+  from the best point with half the step; ``starts`` > 1 runs the budget again from the warm
+  start with other seeds.
 * **Warm start**: the trajectories of the known controllers (Bosch, the ideal-slip oracle, the
   shipped learned policy by default) are replayed: each one's true slip per wheel over
   ``v / v0`` is fitted to the knots (least squares on the hat functions) and evaluated; the
-  best of them (and the oracle's schedule) is the start of CMA-ES. Their own distances are
-  recorded, and the search goes on (with restarts from the best point) until the ceiling is
-  below every one of them or the budget is spent (then :func:`compute_ceiling` raises unless
-  ``require_below=False``).
+  best of them (and the oracle's schedule) is the start of CMA-ES. The reference controllers'
+  (Bosch, oracle, no ABS, the shipped policy) distances are recorded; while one of them is
+  shorter after the budget, the search goes on from its best point (up to ``restarts`` more
+  budgets), then :func:`compute_ceiling` raises unless ``require_below=False``.
 * **Lateral constraint**: a candidate is feasible when it stops without a numerical failure
   and its maximum lateral deviation from the intended path is no larger than Bosch's in the
   same cell (at least :data:`LAT_FLOOR_M`, so that a straight stop on a uniform road, where
