@@ -19,11 +19,10 @@
 
 A run's training seed is the ``seed`` of the ``config.yaml`` in its model folder or its run
 folder (else unknown). The Bosch ABS always runs (it anchors the score) and so does the ceiling
-row. Every episode is :func:`agents.evaluate.make_eval_env` with the cell's env kwargs over the
-policy's own saved ones, then :func:`agents.evaluate.run_episode`, exactly as
-``agents.benchmark.ceiling`` runs the controllers it must beat (the builtins act through the
-env's default pressure-rate action: Bosch's valve commands -1/0/+1 as rates, no solenoid
-delays; ``agents.evaluate``'s tables run Bosch in the valve mode instead).
+row. Every episode is :meth:`BenchCell.run <agents.benchmark.splits.BenchCell.run>`: the cell's
+env kwargs over the policy's own saved ones, in the policy's own action mode (the Bosch ABS and
+no ABS through the valves, as in every table of the package; the oracle through pressure
+rates), exactly as ``agents.benchmark.ceiling`` runs the controllers it must beat.
 
 Writes, in ``DIR``:
 
@@ -195,13 +194,7 @@ def select_cells(splits: list[str], cells_filter: str | None) -> list[BenchCell]
 
 
 def _episode(pol, cell: BenchCell) -> dict:
-    from agents.evaluate import make_eval_env, run_episode
-
-    env = make_eval_env(pol, cell.env_kwargs)  # as agents.benchmark.ceiling runs them
-    try:
-        return run_episode(env, pol, cell.case())
-    finally:
-        env.close()
+    return cell.run(pol)  # as agents.benchmark.ceiling runs its reference controllers
 
 
 def _row(group: str, run: Run, cell: BenchCell, ep: dict | None, d_ceil: float, d_bosch: float):

@@ -100,6 +100,27 @@ class BenchCell:
         o = self.options
         return Case(o.get("tyre_model"), _surface_label(o), _manoeuvre_label(o), self.seed, dict(o))
 
+    def make_env(self, policy):
+        """The env of this cell for ``policy``: :func:`agents.evaluate.make_eval_env` with the
+        policy's own saved env options, then the cell's ``env_kwargs``, and the policy's own
+        action mode where neither names one (the Bosch ABS and no ABS act through the valves,
+        their hardware, as in every table of the package; the oracle through pressure rates).
+        The benchmark's episodes and the ceiling's reference controllers all run here."""
+        from agents.evaluate import make_eval_env
+
+        return make_eval_env(policy, self.env_kwargs, default_mode=True)
+
+    def run(self, policy) -> dict[str, Any]:
+        """One episode of ``policy`` (a resolved policy object) in this cell: its score row
+        (:func:`agents.evaluate.run_episode`)."""
+        from agents.evaluate import run_episode
+
+        env = self.make_env(policy)
+        try:
+            return run_episode(env, policy, self.case())
+        finally:
+            env.close()
+
     def describe(self) -> dict[str, Any]:
         """Plain, portable description (JSON): the conditions of :func:`cell_conditions`."""
         return {
