@@ -295,17 +295,17 @@ def _resolve(name: str):
 
 def reference_runs(cell: BenchCell, names: Sequence[str] = REFERENCE_POLICIES) -> dict[str, dict]:
     """Each controller's episode of the cell as the benchmark runs it
-    (:func:`agents.evaluate.make_eval_env` with the cell's env kwargs, then
-    :func:`agents.evaluate.run_episode`): ``{name: {"row": score row, "speed": (T,),
+    (:meth:`BenchCell.make_env <agents.benchmark.splits.BenchCell.make_env>`: the cell's env
+    kwargs, the controller's own action mode, then :func:`agents.evaluate.run_episode`): ``{name: {"row": score row, "speed": (T,),
     "slip": (T, 4)}}`` with the true speed and slips after every step. ConfigError if an
     episode fails numerically."""
-    from agents.evaluate import make_eval_env, run_episode
+    from agents.evaluate import run_episode
 
     _check_cell(cell)
     out = {}
     for name in names:
         pol = _resolve(name)
-        env = make_eval_env(pol, cell.env_kwargs)
+        env = cell.make_env(pol)
         b = env.unwrapped.core.batch
         speed, slip = [], []
 
