@@ -277,3 +277,21 @@ def test_command_without_rliable_writes_rows_and_says_why(tmp_path, monkeypatch,
     assert not (out / "stats.json").exists()
     assert "abs_gym[benchmark]" in (out / "benchmark.md").read_text()
     assert "statistics skipped" in capsys.readouterr().out
+
+
+def test_a_stop_shorter_than_the_ceiling_but_wider_than_its_bound_is_listed_apart():
+    """In a turn the ceiling is the shortest stop within Bosch's lateral deviation: shorter and
+    within it is a miss of the search (``beats_ceiling``), shorter but wider is not."""
+    from agents.benchmark.run import Run, _row
+    from agents.benchmark.splits import split_cells
+
+    cell = next(c for c in split_cells("test_in") if c.label == "contact_mass/snow/turn")
+    run = Run("p", 0, "p")
+    ep = {"braking_distance_m": 80.0, "max_lateral_deviation_m": 6.0, "numerical_failure": False}
+    wide = _row("p", run, cell, ep, 81.0, 93.0, lat_bound=5.1)
+    assert wide["shorter_but_wider"] and not wide["beats_ceiling"]
+    assert wide["normalised_score"] > 1.0 and wide["ceiling_lateral_bound_m"] == 5.1
+    narrow = _row("p", run, cell, dict(ep, max_lateral_deviation_m=5.0), 81.0, 93.0, lat_bound=5.1)
+    assert narrow["beats_ceiling"] and not narrow["shorter_but_wider"]
+    longer = _row("p", run, cell, dict(ep, braking_distance_m=85.0), 81.0, 93.0, lat_bound=5.1)
+    assert not longer["beats_ceiling"] and not longer["shorter_but_wider"]

@@ -72,7 +72,7 @@ ROW_KEYS = (
     "braking_distance_m", "ceiling_distance_m", "bosch_distance_m", "normalised_score",
     "score_note", "ceiling_efficiency", "friction_limit_ratio", "lateral_deviation_m",
     "final_heading_error_rad", "wheel_lock_time_s", "stopping_time_s", "beats_ceiling",
-    "numerical_failure",
+    "ceiling_lateral_bound_m", "shorter_but_wider", "numerical_failure",
 )  # fmt: skip
 
 
@@ -197,7 +197,15 @@ def _episode(pol, cell: BenchCell) -> dict:
     return cell.run(pol)  # as agents.benchmark.ceiling runs its reference controllers
 
 
-def _row(group: str, run: Run, cell: BenchCell, ep: dict | None, d_ceil: float, d_bosch: float):
+def _row(
+    group: str,
+    run: Run,
+    cell: BenchCell,
+    ep: dict | None,
+    d_ceil: float,
+    d_bosch: float,
+    lat_bound: float = math.nan,
+):
     row: dict[str, Any] = {
         "policy": group,
         "run": run.label,
@@ -231,6 +239,14 @@ def _row(group: str, run: Run, cell: BenchCell, ep: dict | None, d_ceil: float, 
         )
     row["braking_distance_m"] = d
     row.update(S.score_fields(d, d_bosch, d_ceil))
+    # the ceiling is the shortest stop within its lateral bound (Bosch's deviation in the cell,
+    # at least 5 cm): shorter and within it, the ceiling's search is not done; shorter but wider
+    # than the bound, the episode bought distance with path (listed apart, not a miss)
+    row["ceiling_lateral_bound_m"] = lat_bound
+    lat = row["lateral_deviation_m"]
+    wider = bool(math.isfinite(lat_bound) and math.isfinite(lat) and lat > lat_bound + 1e-9)
+    row["shorter_but_wider"] = bool(row["beats_ceiling"] and wider)
+    row["beats_ceiling"] = bool(row["beats_ceiling"] and not wider)
     if ep is not None and ep["numerical_failure"]:
         row["score_note"] = "numerical failure of the simulation: no distance"
     return {k: row[k] for k in ROW_KEYS}
@@ -250,9 +266,11 @@ def benchmark_rows(
     if missing_ceiling not in ("error", "nan"):
         raise ConfigError(f"missing_ceiling must be 'error' or 'nan', got {missing_ceiling!r}")
     ceilings: dict[str, float] = {}
+    bounds: dict[str, float] = {}
     for c in cells:
         try:
             ceilings[c.key] = S.ceiling_distance(c, ceiling_table)
+            bounds[c.key] = S.ceiling_lateral_bound(c, ceiling_table)
         except ConfigError as exc:
             if missing_ceiling == "error":
                 raise ConfigError(
@@ -260,6 +278,7 @@ def benchmark_rows(
                     "without it)"
                 ) from None
             ceilings[c.key] = math.nan
+            bounds[c.key] = math.nan
     bosch = resolve_policy("bosch")
     bosch_eps: dict[str, dict] = {}
     rows: list[dict] = []
@@ -282,7 +301,7 @@ def benchmark_rows(
                 else:
                     ep = _episode(pol, c)
                 d_b = bosch_eps[c.key]["braking_distance_m"]
-                rows.append(_row(g.name, run, c, ep, ceilings[c.key], d_b))
+                rows.append(_row(g.name, run, c, ep, ceilings[c.key], d_b, bounds[c.key]))
             log(f"{g.name} [{run.label}]: {len(cells)} cells in {time.perf_counter() - t0:.1f} s")
     return rows
 
@@ -394,6 +413,14 @@ def markdown(rows: list[dict], splits: list[str], stats, stats_note: str, comman
         if beat:
             lines += ["", "**Shorter than the ceiling** (its optimiser is not done there):", ""]
             lines += [f"* {p} on {c}" for p, c in beat]
+        wide = sorted({(r["policy"], r["cell"]) for r in srows if r["shorter_but_wider"]})
+        if wide:
+            lines += [
+                "",
+                "Shorter than the ceiling but wider than its lateral bound (Bosch's deviation):",
+                "",
+            ]
+            lines += [f"* {p} on {c}" for p, c in wide]
         lines.append("")
     return "\n".join(lines)
 

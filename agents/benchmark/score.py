@@ -98,6 +98,15 @@ def ceiling_distance(cell, table=None) -> float:
     return float(mod.ceiling_distance(cell, table))
 
 
+def ceiling_lateral_bound(cell, table=None) -> float:
+    """The lateral-deviation bound [m] the cell's ceiling was searched under (Bosch's maximum
+    lateral deviation in the cell, at least 5 cm); NaN if its table entry has none."""
+    entry = getattr(_ceiling_module(), "ceiling_entry", None)
+    if entry is None:
+        return math.nan
+    return float(entry(cell, table).get("lateral_bound_m", math.nan))
+
+
 def score_fields(d: float, d_bosch: float, d_ceiling: float) -> dict[str, Any]:
     """The score columns of one episode: ``normalised_score`` (NaN if undefined, with
     ``score_note`` the reason), ``ceiling_efficiency``, ``beats_ceiling``."""
