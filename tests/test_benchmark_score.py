@@ -170,6 +170,8 @@ def test_command_writes_the_three_outputs(tmp_path, monkeypatch):
     assert rc == 0
     rows = json.loads((out / "benchmark.json").read_text())
     assert (out / "benchmark.md").exists() and (out / "stats.json").exists()
+    described = json.loads((out / "cells.json").read_text())
+    assert {d["vehicle_file"] for d in described} == {"bmw320i.yaml", "ford_escort.yaml"}
     assert (out / "profiles_test_in.png").stat().st_size > 1000
     cells = {(r["split"], r["cell"]) for r in rows}
     assert ("test_in", "contact_mass/dry/straight") in cells
@@ -260,3 +262,18 @@ def test_command_reads_a_given_ceiling_table(tmp_path, monkeypatch):
     assert rc == 0
     rows = json.loads((out / "benchmark.json").read_text())
     assert {r["ceiling_distance_m"] for r in rows} == {20.0}
+
+
+def test_command_without_rliable_writes_rows_and_says_why(tmp_path, monkeypatch, capsys):
+    from agents.benchmark.run import main
+
+    _fake_ceiling(monkeypatch)
+    monkeypatch.setitem(sys.modules, "rliable", None)  # not installed
+    out = tmp_path / "out"
+    rc = main(["--policy", "bosch", "--split", "test_in", "--cells",
+               "test_in:contact_mass/dry/straight", "--out", str(out)])  # fmt: skip
+    assert rc == 0
+    assert len(json.loads((out / "benchmark.json").read_text())) == 2  # bosch, ceiling
+    assert not (out / "stats.json").exists()
+    assert "abs_gym[benchmark]" in (out / "benchmark.md").read_text()
+    assert "statistics skipped" in capsys.readouterr().out

@@ -228,3 +228,29 @@ def test_shipped_training_recipes_sample_inside_train(name):
     cfg = load_train_config(ROOT / "configs" / "train" / f"{name}.yaml")
     TRAIN.check_env_options(cfg.env_kwargs())
     TRAIN.check_env_options({**cfg.env_kwargs(), **cfg.eval.env_kwargs()})  # its validation
+
+
+def test_tyre_change_cells_keep_the_default_ecu_radius():
+    from agents.evaluate import make_eval_env, resolve_policy
+
+    pinned = [c for c in test_out_cells() if "ECU 0.334 m" in c.label]
+    assert len(pinned) == 2
+    for c in pinned:
+        assert cell_conditions(c)["tyre_file"] == TEST_OUT_TYRE_FILES[0]
+        env = make_eval_env(resolve_policy("bosch"), c.env_kwargs)
+        try:
+            assert env.unwrapped.core.task.r_nominal == 0.334
+        finally:
+            env.close()
+
+
+def test_cells_are_reproducible_episodes():
+    # a rough road with tone rings draws its profile and sensor noise from the reset seed: the
+    # same cell gives the same episode, another seed another one
+    import dataclasses
+
+    cell = next(c for c in test_out_cells() if c.kind == "rough_road")
+    a, b = _run("bosch", cell), _run("bosch", cell)
+    assert a == b
+    other = _run("bosch", dataclasses.replace(cell, seed=cell.seed + 1))
+    assert other["braking_distance_m"] != a["braking_distance_m"]

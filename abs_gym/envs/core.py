@@ -56,6 +56,37 @@ DEFAULT_DECISION_PERIOD = {
     "residual": 0.01,
 }
 
+#: the ECU's rolling-radius adaptation (``radius_adaptation``): it averages the front wheels'
+#: free-rolling radius over the last ``ADAPT_WINDOW`` seconds of the lead-in (every ECU period),
+#: learns at most a factor ``1 +- ADAPT_MAX`` (a production ECU's tyre tolerance compensation
+#: covers a few per cent; +-15 % also covers a temporary spare wheel) and nothing below
+#: ``ADAPT_V_MIN`` [m/s]
+ADAPT_WINDOW = 0.5
+ADAPT_MAX = 0.15
+ADAPT_V_MIN = 5.0
+
+#: version of :meth:`BrakingCore.action_semantics`'s record
+SEMANTICS_VERSION = 1
+
+
+def semantics_differences(recorded: dict, actual: dict) -> list[str]:
+    """The differences between a policy's recorded action semantics and an env's, one line
+    each (``"decision_period: trained with 0.01, this env 0.002"``); empty when they agree.
+    A key missing on one side counts as a difference (a setting the other mode reads)."""
+    out = []
+    for k in sorted(set(recorded) | set(actual)):
+        if k == "version":
+            continue
+        a, b = recorded.get(k, "<not set>"), actual.get(k, "<not set>")
+        if isinstance(a, float) and isinstance(b, float):
+            same = math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+        else:
+            same = a == b
+        if not same:
+            out.append(f"{k}: trained with {a!r}, this env {b!r}")
+    return out
+
+
 #: the episode's score, added to ``info`` at its end (see AbsBrakingEnv "Episode End")
 SCORE_METRICS = (
     "braking_distance_m",
@@ -134,14 +165,24 @@ def decision_steps(decision_period: float | None, action_mode: str, period: floa
     return n_ecu
 
 
-def _bosch(abs_params) -> BoschAbs:
+def _bosch_params(abs_params):
     from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
     from abs_gym.params.loading import resolve_params
 
-    return BoschAbs(
-        resolve_params(abs_params, BoschAbsParams, default_bosch_abs, BoschAbsParams.from_yaml,
-                       "abs_params")
-    )  # fmt: skip
+    return resolve_params(abs_params, BoschAbsParams, default_bosch_abs,
+                          BoschAbsParams.from_yaml, "abs_params")  # fmt: skip
+
+
+def ecu_radius(sensor: SensorParams, tyre, vehicle) -> float:
+    """[m] the env ECU's calibrated rolling radius: ``sensor.r_nominal`` if set, else derived
+    from the tyre (:func:`abs_gym.sim.calibration.ecu_rolling_radius`; 0.334 m for the default
+    tyre). The Bosch ABS configuration's ``r_nominal`` does not set it (issue 13: the env's
+    ECU is described by its SensorParams)."""
+    from abs_gym.sim.calibration import ecu_rolling_radius
+
+    if sensor.r_nominal is not None:
+        return float(sensor.r_nominal)
+    return ecu_rolling_radius(tyre, vehicle)
 
 
 class BrakingCore:
@@ -172,6 +213,7 @@ class BrakingCore:
         slip_gain_speed: float = 20.0,
         pressure_target_max_bar: float = 160.0,
         residual_scale: float = 1.0,
+        residual_modulator: str = "valve",
         shaping: float = 0.0,
         shaping_gamma: float = 0.99,
         privileged: bool = False,
@@ -192,6 +234,7 @@ class BrakingCore:
         faults: Any = None,
         road: Any = None,
         suite: Any = None,
+        radius_adaptation: bool = False,
     ):
         if parallel not in (None, True, False):
             raise ConfigError(f"parallel must be None (auto), True or False, got {parallel!r}")
@@ -201,9 +244,10 @@ class BrakingCore:
             slip_source=slip_source, slip_target_max=slip_target_max,
             slip_target_mid=slip_target_mid, slip_gain=slip_gain,
             slip_gain_speed=slip_gain_speed, pressure_target_max_bar=pressure_target_max_bar,
-            residual_scale=residual_scale, shaping=shaping, shaping_gamma=shaping_gamma,
+            residual_scale=residual_scale, residual_modulator=residual_modulator,
+            shaping=shaping, shaping_gamma=shaping_gamma,
             max_episode_time=max_episode_time, v_stop=v_stop,
-            weights=reward_weights_of(reward_weights),
+            weights=reward_weights_of(reward_weights), radius_adaptation=radius_adaptation,
         )  # fmt: skip
         self.n = int(n_envs)
         self.parallel = (self.n >= PARALLEL_MIN_ROWS) if parallel is None else bool(parallel)
@@ -217,12 +261,21 @@ class BrakingCore:
         if suite is not None:  # draw each episode from a suite's cells (abs_gym.envs.suites)
             self.options = suite_options(self.options, suite)
         self.scenarios = manoeuvre_scenarios(turn_hand_wheel_deg, pedal_apply_time)
-        bosch = _bosch(abs_params)
+        bosch_p = _bosch_params(abs_params)
         self.batch = VehicleBatch(
             self.n, vehicle=vehicle, tyre=tyre, transient=transient, brakes=brakes,
-            controller=bosch, friction_scaling=friction_scaling, sensor=self.sensor,
+            controller=BoschAbs(bosch_p), friction_scaling=friction_scaling, sensor=self.sensor,
             **({} if dt is None else {"dt": dt}),
         )  # fmt: skip
+        #: [m] the ECU's calibrated rolling radius (:func:`ecu_radius`); the default Bosch ABS
+        #: (``abs_params`` None: the residual mode's) uses the same; a given one its own
+        self.r_nominal = ecu_radius(self.sensor, self.batch.sim.tyre, self.batch.sim.vehicle)
+        if abs_params is None and self.r_nominal != bosch_p.r_nominal:
+            bosch_p = dataclasses.replace(bosch_p, r_nominal=self.r_nominal)
+            self.batch.qa[:] = bosch_p.pack()
+        bosch = BoschAbs(bosch_p)
+        #: the parameters of the ECU's Bosch ABS (with the ECU's rolling radius)
+        self.abs_params = bosch_p
         self.dt = self.batch.dt
         # the R13-H test runs as episodes: {label: (Scenario, FrictionMap)} (their own surface)
         self.fixed_episodes = env_episodes(self.batch.sim.vehicle.a)
@@ -236,9 +289,11 @@ class BrakingCore:
             control_period=period,
             n_ecu=self.n_ecu,
             filter_cutoff=self.sensor.filter_cutoff,
-            r_nominal=self.sensor.r_nominal,
+            r_nominal=self.r_nominal,
         )
         self.cst = self.task.pack()
+        if self.task.radius_adaptation:
+            self.batch.radius_window = ADAPT_WINDOW
         self.check_roads(self.options)
         self._allocate()
 
@@ -322,8 +377,49 @@ class BrakingCore:
 
     @property
     def cmd_mode(self) -> int:
-        """Modulator mode of the commands: 0 valve, 1 continuous (every other mode)."""
-        return 0 if self.action_mode == "valve" else 1
+        """Modulator mode of the commands: 0 valve (the valve mode, the residual mode with
+        ``residual_modulator="valve"``), 1 continuous (every other mode)."""
+        if self.action_mode == "valve":
+            return 0
+        if self.action_mode == "residual" and self.task.residual_modulator == "valve":
+            return 0
+        return 1
+
+    # ---- what the action and the observation mean ------------------------------------------
+
+    def action_semantics(self) -> dict[str, Any]:
+        """What the env's action and observation mean, as plain JSON values: the record a saved
+        policy keeps (``policy_io.json`` "semantics") and is checked against
+        (:func:`semantics_differences`). The action mode (``"continuous"`` as its current name
+        ``"pressure_rate"``), channels, control and decision periods, the observation layout
+        (version, size, privileged) and the settings of the mode's inner loop; settings another
+        mode does not read are left out."""
+        t = self.task
+        mode = "pressure_rate" if t.action_mode == "continuous" else t.action_mode
+        out: dict[str, Any] = {
+            "version": SEMANTICS_VERSION,
+            "action_mode": mode,
+            "channels": int(t.channels),
+            "control_period": float(self.control_period),
+            "decision_period": float(self.decision_period),
+            "observation_layout": ob.OBS_LAYOUT_VERSION,
+            "observation_size": int(self.n_obs),
+            "privileged": bool(t.privileged),
+        }
+        if mode == "slip_target":
+            out.update(
+                slip_source=t.slip_source,
+                slip_target_max=float(t.slip_target_max),
+                slip_target_mid=None if t.slip_target_mid is None else float(t.slip_target_mid),
+                slip_gain=float(t.slip_gain),
+                slip_gain_speed=float(t.slip_gain_speed),
+            )
+        elif mode == "pressure_target":
+            out["pressure_target_max_bar"] = float(t.pressure_target_max_bar)
+        elif mode == "residual":
+            out["residual_scale"] = float(t.residual_scale)
+            out["residual_modulator"] = t.residual_modulator
+        return out
 
     # ---- spaces ----------------------------------------------------------------------------
 
@@ -426,6 +522,7 @@ class BrakingCore:
             v0 = math.hypot(x[S.S_U], x[S.S_V])
             mu = b.RS[i, S.RS_MU_PEAK]
             self.E[i, K.E_D_IDEAL] = v0 * v0 / (2.0 * mu * G)
+            self.E[i, K.E_WSCALE] = self._wheel_scale(i, x)
             K.task_reset_row(x, b.RS[i], self.E[i], b.sim.pv, b.qa, self.cst, self.OBS[i])
             self.failed[i] = False
             self.errors[i] = None
@@ -433,6 +530,22 @@ class BrakingCore:
             self._choice_infos[i] = None
             self._kappa_peak[i] = self._peak_slips(i, x)
         return failed
+
+    def _wheel_scale(self, i: int, x: np.ndarray) -> float:
+        """The ECU's wheel-speed correction factor of row ``i``'s episode: 1 without
+        ``radius_adaptation``; with it, the front wheels' free-rolling radius averaged over the
+        lead-in's last ``ADAPT_WINDOW`` s (:attr:`VehicleBatch.free_radius`: ``(U - r y_w) /
+        omega_w`` against the vehicle's reference speed, a speed signal independent of the
+        wheel speeds such as satellite navigation; here the true speed of each front corner)
+        over the calibrated radius, clipped to ``1 +- ADAPT_MAX``; 1 below ``ADAPT_V_MIN``. The
+        driven rear wheels carry the lead-in's drive slip: they take the front factor."""
+        if not self.task.radius_adaptation:
+            return 1.0
+        r = float(self.batch.free_radius[i])
+        if not math.isfinite(r) or x[S.S_U] < ADAPT_V_MIN:
+            return 1.0
+        f = r / self.r_nominal
+        return min(1.0 + ADAPT_MAX, max(1.0 - ADAPT_MAX, f))
 
     def reset_drawn(self, rows, options: OptionSet, rngs) -> dict[int, list[str]]:
         """Start new episodes in ``rows``, each drawn from ``options`` with its row's generator
@@ -572,6 +685,17 @@ class BrakingCore:
         if self.failed[i]:
             out["error"] = self.errors[i]
         return out
+
+    @property
+    def wheel_speed_scale(self) -> np.ndarray:
+        """Per row the ECU's wheel-speed correction factor of the episode (its adapted over
+        its calibrated rolling radius; 1 without ``radius_adaptation``), a copy, shape (n,)."""
+        return self.E[:, K.E_WSCALE].copy()
+
+    @property
+    def rolling_radius(self) -> np.ndarray:
+        """Per row the rolling radius [m] the ECU uses this episode (calibrated x adapted)."""
+        return self.E[:, K.E_WSCALE] * self.r_nominal
 
     @property
     def kappa_peak(self) -> np.ndarray:

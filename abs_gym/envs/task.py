@@ -42,6 +42,8 @@ MODE_CODE = {
     "residual": K.M_RESIDUAL,
 }
 SLIP_SOURCES = ("estimate", "true")
+#: how the residual mode sends the Bosch command + correction (``AbsBrakingEnv`` "Action Space")
+RESIDUAL_MODULATORS = ("valve", "rate")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,13 +127,15 @@ class TaskParams:
     pressure_target_max_bar: float = 160.0
     p_band: float = 4.0e5  # [Pa] "pressure_target": pressure error of a full-rate command
     residual_scale: float = 1.0
+    residual_modulator: str = "valve"
     shaping: float = 0.0
     shaping_gamma: float = 0.99
     max_episode_time: float = 20.0  # [s]
     v_stop: float = 0.1  # [m/s]
     weights: RewardWeights = dataclasses.field(default_factory=RewardWeights)
     filter_cutoff: float = 15.0  # [Hz] wheel-acceleration observation (SensorParams)
-    r_nominal: float = 0.334  # [m] the ECU's rolling radius (SensorParams)
+    r_nominal: float = 0.334  # [m] the ECU's calibrated rolling radius (BrakingCore.r_nominal)
+    radius_adaptation: bool = False  # the ECU learns its rolling radius in the lead-in
     estimator: EcuEstimator = dataclasses.field(default_factory=EcuEstimator)
 
     def __post_init__(self) -> None:
@@ -179,6 +183,7 @@ class TaskParams:
             K.C_GAMMA: self.shaping_gamma,
             K.C_SLIP_VREF: self.slip_gain_speed,
             K.C_SLIP_MID: 0.0 if self.slip_target_mid is None else float(self.slip_target_mid),
+            K.C_RES_VALVE: 1.0 if self.residual_modulator == "valve" else 0.0,
         }
         if sorted(slots) != list(range(K.C_N)):  # pragma: no cover - layout guard
             raise RuntimeError("TaskParams.pack does not fill every kernel.C_* slot once")
@@ -189,9 +194,16 @@ class TaskParams:
 
 
 def _check_choices(t: TaskParams) -> None:
+    if not isinstance(t.radius_adaptation, bool):
+        raise ConfigError(f"radius_adaptation must be True or False, got {t.radius_adaptation!r}")
     if t.action_mode not in ACTION_MODES:
         raise ConfigError(
             f"unknown action_mode {t.action_mode!r}; valid: {', '.join(ACTION_MODES)}"
+        )
+    if t.residual_modulator not in RESIDUAL_MODULATORS:
+        raise ConfigError(
+            f"unknown residual_modulator {t.residual_modulator!r}; valid: "
+            f"{', '.join(RESIDUAL_MODULATORS)}"
         )
     if t.slip_source not in SLIP_SOURCES:
         raise ConfigError(

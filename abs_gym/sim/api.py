@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from abs_gym.errors import ConfigError
 from abs_gym.params import loading
+from abs_gym.sim.calibration import calibrated_controller
 from abs_gym.sim.r13h import R13H_SCENARIOS, run_r13h
 from abs_gym.sim.scenarios import SCENARIOS, get_scenario
 from abs_gym.sim.simulator import RUN_KEYS, SIM_KEYS, Simulator
@@ -54,6 +55,7 @@ def simulate(scenario, tyre_model, surface=None, controller=None, **overrides):
         ) from None
     record_every = sim_kw.pop("record_every", 1)
     sim = Simulator(**sim_kw)
+    controller = calibrated_controller(controller, sim)
     return sim.run(
         scen, tyre_model, surface, controller, record_every=record_every, road=road, **run_kw
     )

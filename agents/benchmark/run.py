@@ -19,20 +19,25 @@
 
 A run's training seed is the ``seed`` of the ``config.yaml`` in its model folder or its run
 folder (else unknown). The Bosch ABS always runs (it anchors the score) and so does the ceiling
-row. Every episode is :func:`agents.evaluate.make_eval_env` with the cell's env kwargs over the
-policy's own saved ones, then :func:`agents.evaluate.run_episode`, exactly as
-``agents.benchmark.ceiling`` runs the controllers it must beat (the builtins act through the
-env's default pressure-rate action: Bosch's valve commands -1/0/+1 as rates, no solenoid
-delays; ``agents.evaluate``'s tables run Bosch in the valve mode instead).
+row. Every episode is :meth:`BenchCell.run <agents.benchmark.splits.BenchCell.run>`: the cell's
+env kwargs over the policy's own saved ones, in the policy's own action mode (the Bosch ABS and
+no ABS through the valves, as in every table of the package; the oracle through pressure
+rates), exactly as ``agents.benchmark.ceiling`` runs the controllers it must beat.
 
-Writes ``DIR/benchmark.json`` (one row per policy run and cell: ``policy``, ``run``,
-``training_seed``, ``split``, ``cell``, ``kind``, ``seed``, ``braking_distance_m``,
-``ceiling_distance_m``, ``bosch_distance_m``, ``normalised_score`` (0 = Bosch, 1 = ceiling; NaN
-with ``score_note`` where undefined), ``ceiling_efficiency`` (ceiling / distance),
-``friction_limit_ratio`` (v0^2/(2 mu g) / distance, formerly ``abs_efficiency``: not a bound), the lateral
-deviation, lock time, stopping time, ``numerical_failure``), ``DIR/stats.json``,
-``DIR/benchmark.md`` (per split: the aggregates with 95 % stratified bootstrap CIs, then the
-per-cell distances and scores) and ``DIR/profiles_<split>.png`` (performance profiles).
+Writes, in ``DIR``:
+
+* ``benchmark.json``: one row per policy run and cell: ``policy``, ``run``, ``training_seed``,
+  ``split``, ``cell``, ``kind``, ``seed``, ``braking_distance_m``, ``ceiling_distance_m``,
+  ``bosch_distance_m``, ``normalised_score`` (0 = Bosch, 1 = ceiling; NaN with ``score_note``
+  where undefined), ``ceiling_efficiency`` (ceiling / distance), ``friction_limit_ratio``
+  (v0^2/(2 mu g) / distance, formerly ``abs_efficiency``: not a bound), the lateral deviation,
+  heading error, lock time, stopping time, ``beats_ceiling``, ``numerical_failure``;
+* ``cells.json``: each cell's conditions (tyre model, tyre file, vehicle, mu, speed,
+  manoeuvre, road, sensor, faults, seed);
+* ``stats.json`` and ``benchmark.md``: per split, the aggregates with 95 % stratified bootstrap
+  CIs, then the per-cell distances and scores;
+* ``profiles_<split>.png``: the performance profiles.
+
 Statistics: :mod:`agents.benchmark.stats` (needs ``pip install "abs_gym[benchmark]"``);
 without rliable the rows and tables are written and the statistics are skipped, saying so.
 
@@ -189,13 +194,7 @@ def select_cells(splits: list[str], cells_filter: str | None) -> list[BenchCell]
 
 
 def _episode(pol, cell: BenchCell) -> dict:
-    from agents.evaluate import make_eval_env, run_episode
-
-    env = make_eval_env(pol, cell.env_kwargs)  # as agents.benchmark.ceiling runs them
-    try:
-        return run_episode(env, pol, cell.case())
-    finally:
-        env.close()
+    return cell.run(pol)  # as agents.benchmark.ceiling runs its reference controllers
 
 
 def _row(group: str, run: Run, cell: BenchCell, ep: dict | None, d_ceil: float, d_bosch: float):
@@ -414,13 +413,16 @@ def _json_safe(obj):
     return obj
 
 
-def write_outputs(out: Path, rows, splits, command: str, log=print) -> None:
-    """``benchmark.json``, ``stats.json``, ``benchmark.md``, ``profiles_<split>.png``."""
+def write_outputs(out: Path, rows, splits, command: str, log=print, cells=None) -> None:
+    """``benchmark.json``, ``cells.json`` (with ``cells``: their conditions), ``stats.json``,
+    ``benchmark.md``, ``profiles_<split>.png``."""
     from agents.benchmark import stats as ST
 
     out.mkdir(parents=True, exist_ok=True)
     splits = [s for s in splits if any(r["split"] == s for r in rows)]
     (out / "benchmark.json").write_text(json.dumps(_json_safe(rows), indent=1) + "\n")
+    if cells is not None:
+        (out / "cells.json").write_text(json.dumps([c.describe() for c in cells], indent=1) + "\n")
     stats, note = stats_for(rows, splits)
     if stats is not None:
         (out / "stats.json").write_text(
@@ -488,7 +490,7 @@ def main(argv: list[str] | None = None) -> int:
         groups = parse_policies(args.policy, args.checkpoint)
         cells = select_cells(splits, args.cells)
         rows = benchmark_rows(groups, cells, args.missing_ceiling, ceiling_table=args.ceiling_table)
-        write_outputs(args.out, rows, splits, f"python -m agents.benchmark {argv_txt}")
+        write_outputs(args.out, rows, splits, f"python -m agents.benchmark {argv_txt}", cells=cells)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
