@@ -73,6 +73,20 @@ def test_ceiling_beats_the_controllers_live(table, key):
         assert row["braking_distance_m"] == pytest.approx(stored, abs=1e-6)
 
 
+def test_refresh_references_of_a_current_entry(table):
+    """Re-running the references of an entry computed with the current reference runs changes
+    nothing but the mark; a schedule that no longer stops as stored is refused."""
+    key = "test_in:modified_string/dry/straight"
+    e = table["cells"][key]
+    r = C.refresh_references(e)
+    assert r["references"] == e["references"]
+    assert r["lateral_bound_m"] == e["lateral_bound_m"] and r["references_refreshed"]
+    bad = json.loads(json.dumps(e))
+    bad["ceiling_distance_m"] += 0.5
+    with pytest.raises(ConfigError, match="no longer gives the stored distance"):
+        C.refresh_references(bad)
+
+
 @pytest.mark.slow
 def test_ceiling_beats_the_controllers_in_every_test_in_cell(table):
     for key, cell in CELLS.items():

@@ -542,6 +542,42 @@ def compute_ceiling(
     return entry
 
 
+def refresh_references(entry: dict, cell: BenchCell | None = None) -> dict:
+    """``entry`` with its reference controllers re-run as :func:`reference_runs` runs them now
+    (their distances and lateral deviations, the lateral bound from Bosch's), without a new
+    search: for a table written before the way the controllers are run changed. Its schedule is
+    replayed and must still be feasible under the new bound and no longer than every
+    reference, else ConfigError (recompute the entry). Marks it ``references_refreshed``."""
+    if cell is None:
+        cell = cell_of_key(entry["cell"])
+    names = list(entry["references"])
+    rows = {k: v["row"] for k, v in reference_runs(cell, names).items()}
+    bound = max(rows["bosch"]["max_lateral_deviation_m"], LAT_FLOOR_M)
+    r = replay(entry, cell)
+    if abs(r["braking_distance_m"] - entry["ceiling_distance_m"]) > 1e-9:
+        raise ConfigError(f"{cell.key}: the stored schedule no longer gives the stored distance")
+    longer = {k: v["braking_distance_m"] for k, v in rows.items()
+              if v["braking_distance_m"] < entry["ceiling_distance_m"]}  # fmt: skip
+    if longer or not _feasible(r, bound):
+        raise ConfigError(
+            f"{cell.key}: with the references run now the stored ceiling is no ceiling "
+            f"(shorter: {longer or 'none'}; lateral {r['max_lateral_deviation_m']:.3f} m, "
+            f"bound {bound:.3f} m): recompute it"
+        )
+    out = dict(entry)
+    out["references"] = {
+        k: {
+            "braking_distance_m": v["braking_distance_m"],
+            "max_lateral_deviation_m": v["max_lateral_deviation_m"],
+        }
+        for k, v in rows.items()
+    }
+    out["lateral_bound_m"] = bound
+    out["below_all_references"] = True
+    out["references_refreshed"] = True
+    return out
+
+
 def _jsonable(obj: Any) -> Any:
     """``obj`` as JSON data (dataclasses as dicts, paths as strings, anything else by repr):
     the table records a cell's options and env kwargs for the reader, the cell itself is
@@ -737,6 +773,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--table", type=Path, required=True, help="the table to create / update")
     ap.add_argument(
+        "--refresh-references",
+        action="store_true",
+        help="no search: re-run the table's reference controllers for the cells and check the "
+        "stored ceilings against them (refresh_references)",
+    )
+    ap.add_argument(
         "--allow-above",
         action="store_true",
         help="write an entry even if a reference controller is shorter (marked as such)",
@@ -755,6 +797,19 @@ def main(argv: list[str] | None = None) -> int:
                 f"split {args.split!r} has no cells {', '.join(bad)}; valid: {', '.join(sorted(labels))}"
             )
         cells = [c for c in cells if c.label in args.cells]
+    if args.refresh_references:
+        data = load_ceiling_table(args.table)
+        for c in cells:
+            e = refresh_references(ceiling_entry(c, data), c)
+            _write_table(args.table, {c.key: e})
+            r = e["references"]
+            print(
+                f"{c.key}: ceiling {e['ceiling_distance_m']:.2f} m; "
+                + ", ".join(f"{k} {v['braking_distance_m']:.2f}" for k, v in r.items())
+                + f"; lateral {e['max_lateral_deviation_m']:.3f} (bound {e['lateral_bound_m']:.3f})",
+                flush=True,
+            )
+        return 0
     config = CeilingConfig(
         budget=args.budget,
         seed=args.seed,
