@@ -2,6 +2,8 @@
 
     abs-gym train [options]       # = python train.py: train a brake controller (SB3)
     abs-gym evaluate [options]    # = python -m agents.evaluate: score policies on a suite
+    abs-gym benchmark [options]   # = python -m agents.benchmark: score policies on the splits
+    abs-gym ceiling [options]     # = python -m agents.benchmark.ceiling: the ceiling table
     abs-gym paper [options]       # = python -m abs_gym.paper: the paper's manoeuvres and tables
     abs-gym r13h [options]        # = python -m abs_gym.r13h: the UN R13-H tests
     abs-gym bench [mode] ...      # = python -m abs_gym.bench: speed and start-up benchmarks
@@ -23,6 +25,11 @@ import sys
 COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("agents.train_cli", "train a brake controller with Stable-Baselines3 (= train.py)"),
     "evaluate": ("agents.evaluate", "score policies (Bosch, oracle, SB3 models) on a suite"),
+    "benchmark": ("agents.benchmark.run", "the benchmark: normalised scores, statistics, per cell"),
+    "ceiling": (
+        "agents.benchmark.ceiling",
+        "the benchmark's ceiling per cell (CMA-ES; extra benchmark)",
+    ),
     "paper": ("abs_gym.paper", "the paper's manoeuvres, tables and figures"),
     "r13h": ("abs_gym.r13h", "the UN R13-H ABS type-approval tests of a controller"),
     "bench": ("abs_gym.bench.__main__", "speed, throughput and start-up benchmarks"),

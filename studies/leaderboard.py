@@ -22,7 +22,9 @@ from pathlib import Path
 
 def _load(folder: Path):
     rows = json.loads((folder / "benchmark.json").read_text())
-    stats = json.loads((folder / "stats.json").read_text()) if (folder / "stats.json").exists() else {}
+    stats = (
+        json.loads((folder / "stats.json").read_text()) if (folder / "stats.json").exists() else {}
+    )
     return rows, stats
 
 
@@ -57,18 +59,30 @@ def group_table(folder: Path) -> list[dict]:
             for run, rs in runs.items():
                 n_cells = len(rs)
                 le.append(
-                    sum(r["braking_distance_m"] <= bosch[(split, r["cell"])]["braking_distance_m"] + 1e-9
-                        for r in rs)  # fmt: skip
+                    sum(
+                        r["braking_distance_m"]
+                        <= bosch[(split, r["cell"])]["braking_distance_m"] + 1e-9
+                        for r in rs
+                    )
                 )
                 turns = [
-                    r for r in rs if r["cell"].endswith("/turn") and r["lateral_deviation_m"] is not None
+                    r
+                    for r in rs
+                    if r["cell"].endswith("/turn") and r["lateral_deviation_m"] is not None
                 ]
                 if split == "test_in" and turns:
                     lat.append(
-                        sum(r["lateral_deviation_m"] <= 1.1 * bosch[(split, r["cell"])]["lateral_deviation_m"]
-                            for r in turns)  # fmt: skip
+                        sum(
+                            r["lateral_deviation_m"]
+                            <= 1.1 * bosch[(split, r["cell"])]["lateral_deviation_m"]
+                            for r in turns
+                        )
                     )
-                walls.append(_wall(run) if group not in ("bosch", "no_abs", "ideal_slip", "ceiling") else None)
+                walls.append(
+                    _wall(run)
+                    if group not in ("bosch", "no_abs", "ideal_slip", "ceiling")
+                    else None
+                )
             st = next((s for s in stats.get(split, []) if s["policy"] == group), None)
             out.append(
                 {
@@ -78,8 +92,12 @@ def group_table(folder: Path) -> list[dict]:
                     "cells": n_cells,
                     "le_bosch": _span(le),
                     "lateral_ok": _span(lat) if lat else "-",
-                    "turn_cells": len([c for c in runs[next(iter(runs))] if c["cell"].endswith("/turn")]),
-                    "wall_s": _span([round(w) for w in walls if w is not None]) if any(walls) else "-",
+                    "turn_cells": len(
+                        [c for c in runs[next(iter(runs))] if c["cell"].endswith("/turn")]
+                    ),
+                    "wall_s": _span([round(w) for w in walls if w is not None])
+                    if any(walls)
+                    else "-",
                     "stats": st,
                 }
             )
@@ -89,20 +107,30 @@ def group_table(folder: Path) -> list[dict]:
 def _ci(st: dict | None, key: str) -> str:
     if not st or st.get(key) is None or (isinstance(st[key], float) and math.isnan(st[key])):
         return "-"
-    lo, hi = st[f"{key}_ci"] if f"{key}_ci" in st else st[key.replace("p_improve_bosch", "p_improve") + "_ci"]
+    lo, hi = (
+        st[f"{key}_ci"]
+        if f"{key}_ci" in st
+        else st[key.replace("p_improve_bosch", "p_improve") + "_ci"]
+    )
     return f"{st[key]:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
 def markdown(entries: list[dict], short: bool = False) -> str:
     splits = sorted({e["split"] for e in entries}, key=["test_in", "test_out", "train"].index)
     if short:
-        head = "| policy | runs | " + " | ".join(f"{s}: IQM [95 % CI]" for s in splits) + " | training wall s / run |"
+        head = (
+            "| policy | runs | "
+            + " | ".join(f"{s}: IQM [95 % CI]" for s in splits)
+            + " | training wall s / run |"
+        )
         lines = [head, "|" + "---|" * (len(splits) + 3)]
         for g in dict.fromkeys(e["policy"] for e in entries):
             es = {e["split"]: e for e in entries if e["policy"] == g}
             first = next(iter(es.values()))
             cells = [_ci(es[s]["stats"], "iqm") if s in es else "-" for s in splits]
-            lines.append(f"| {g} | {first['runs']} | " + " | ".join(cells) + f" | {first['wall_s']} |")
+            lines.append(
+                f"| {g} | {first['runs']} | " + " | ".join(cells) + f" | {first['wall_s']} |"
+            )
         return "\n".join(lines)
     lines = [
         "| policy | split | runs | IQM [95 % CI] | mean [95 % CI] | P(better than Bosch) [95 % CI] "
@@ -120,7 +148,9 @@ def markdown(entries: list[dict], short: bool = False) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m studies.leaderboard", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m studies.leaderboard", description=__doc__.split("\n\n")[0]
+    )
     ap.add_argument("folder", type=Path, help="an output folder of python -m agents.benchmark")
     ap.add_argument("--short", action="store_true", help="the README's table (IQM per split)")
     args = ap.parse_args(argv)
