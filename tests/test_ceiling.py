@@ -227,3 +227,14 @@ def test_search_improves_over_its_start():
     again = C.compute_ceiling(cell, cfg, references=("bosch",), require_below=False)
     assert again["ceiling_distance_m"] == e["ceiling_distance_m"]
     assert again["schedule"] == e["schedule"]
+
+
+def test_table_records_no_machine_paths(table):
+    """The table's records name the package's config files as configs/<folder>/<file>, not the
+    absolute path of the checkout that computed them."""
+    text = json.dumps(table)
+    assert '"/' not in text and ":\\\\" not in text
+    assert C._portable_path("/any/checkout/configs/vehicle/ford_escort.yaml") == (
+        "configs/vehicle/ford_escort.yaml"
+    )
+    assert C._portable_path("dry") == "dry"

@@ -58,6 +58,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import shlex
 import sys
 import time
@@ -578,6 +579,15 @@ def refresh_references(entry: dict, cell: BenchCell | None = None) -> dict:
     return out
 
 
+def _portable_path(text: str) -> str:
+    """A file of the package's configs as ``configs/<folder>/<file>`` (not the machine's
+    absolute path of the checkout that computed the table); other strings unchanged."""
+    m = re.search(r"(?:^|[\\/])configs[\\/](\w+)[\\/]([^\\/]+)$", text)
+    if m and (text.startswith("/") or re.match(r"^[A-Za-z]:", text)):
+        return f"configs/{m.group(1)}/{m.group(2)}"
+    return text
+
+
 def _jsonable(obj: Any) -> Any:
     """``obj`` as JSON data (dataclasses as dicts, paths as strings, anything else by repr):
     the table records a cell's options and env kwargs for the reader, the cell itself is
@@ -586,14 +596,16 @@ def _jsonable(obj: Any) -> Any:
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [_jsonable(v) for v in obj]
-    if isinstance(obj, (str, int, float, bool)) or obj is None:
+    if isinstance(obj, str):
+        return _portable_path(obj)
+    if isinstance(obj, (int, float, bool)) or obj is None:
         return obj
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     if isinstance(obj, Path):
-        return str(obj)
+        return _portable_path(str(obj))
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         try:
             return {"type": type(obj).__name__, **_jsonable(dataclasses.asdict(obj))}
