@@ -19,6 +19,7 @@ import pickle
 import warnings
 from pathlib import Path
 
+import numpy as np
 from gymnasium import spaces
 
 from abs_gym.errors import ConfigError
@@ -143,8 +144,6 @@ class SB3Policy:
         if self.vecnorm is not None and self.vecnorm.norm_obs:
             o = self.vecnorm.normalize_obs(o)
         if self.recurrent:
-            import numpy as np
-
             action, self._lstm = self.model.predict(
                 o,
                 state=self._lstm,

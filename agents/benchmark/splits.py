@@ -310,26 +310,27 @@ TRAIN = TrainDistribution()
 def held_out_reasons(cell: BenchCell, train: TrainDistribution = TRAIN) -> list[str]:
     """What puts ``cell`` outside ``train`` (empty: ``train`` can draw it)."""
     c = cell_conditions(cell)
-    out = []
-    if cell.kind not in train.kinds:
-        out.append(f"kind {cell.kind}")
-    if c["tyre_file"] not in train.tyre_files:
-        out.append(f"tyre file {c['tyre_file']}")
-    if c["vehicle_file"] not in train.vehicle_files:
-        out.append(f"vehicle {c['vehicle_file']}")
-    if c["tyre_model"] not in train.tyre_models:
-        out.append(f"tyre model {c['tyre_model']}")
+    out = [f"kind {cell.kind}"] if cell.kind not in train.kinds else []
+    # (condition, what train allows, how the reason names it), in the order of the reasons
+    for key, allowed, name in (
+        ("tyre_file", train.tyre_files, "tyre file"),
+        ("vehicle_file", train.vehicle_files, "vehicle"),
+        ("tyre_model", train.tyre_models, "tyre model"),
+    ):
+        if c[key] not in allowed:
+            out.append(f"{name} {c[key]}")
     bad_mu = [m for m in c["mu"] if not train.contains_mu(m)]
     if bad_mu:
         out.append(f"mu {', '.join(f'{m:g}' for m in bad_mu)}")
     if not train.contains_speed(c["speed_kmh"]):
         out.append(f"speed {c['speed_kmh']:g} km/h")
-    if c["manoeuvre"] not in train.manoeuvres:
-        out.append(f"manoeuvre {c['manoeuvre']}")
-    if c["road"] not in train.roads:
-        out.append(f"road {c['road']}")
-    if c["sensor"] not in train.sensors:
-        out.append(f"sensor {c['sensor']}")
+    for key, allowed in (
+        ("manoeuvre", train.manoeuvres),
+        ("road", train.roads),
+        ("sensor", train.sensors),
+    ):
+        if c[key] not in allowed:
+            out.append(f"{key} {c[key]}")
     if c["faults"] and not train.faults:
         out.append("faults")
     return out
