@@ -46,7 +46,7 @@ from abs_gym.paper import (
     PAPER_TABLE4,
     PROFILES,
     SURFACES,
-    _abs_params,
+    abs_params,
     friction_scaling_arg,
     study_scenarios,
     study_simulators,
@@ -161,7 +161,7 @@ def _centre(spec: str | None, adaptive_slip: bool = False):
         b = min(rows, key=lambda r: r["objective"])
         over, ramp, ad = dict(b["over"]), b["pedal_apply_time_s"], b["vref_adaptive"]
     else:
-        a = _abs_params(spec)
+        a = abs_params(spec)
         over, ramp, ad = {k: getattr(a, k) for k in _space(adaptive_slip)}, None, a.vref_adaptive
     if adaptive_slip and not over.get("slip_decel_ref"):
         over["slip_decel_ref"] = float(np.mean(ADAPTIVE_SLIP_SPACE["slip_decel_ref"]))
@@ -246,7 +246,7 @@ def write_yaml(row: dict, path: Path, source: str) -> None:
     """The search point ``row`` as a BoschAbsParams YAML: SI values under the field names (the
     loader takes them without a unit suffix), the searched values rounded to 4 significant
     digits, every other value configs/abs/bosch.yaml's exactly."""
-    base = _abs_params("bosch.yaml")
+    base = abs_params("bosch.yaml")
     p = _params(base, row["over"], row["vref_adaptive"])
     lines = [
         f"# Search point of `python -m studies.plant_calibration` ({source}), friction scaling",
@@ -270,7 +270,7 @@ def ensemble(args) -> None:
     rng = np.random.default_rng(args.seed)
     st, sims = _setup(args.friction, ramp=args.pedal_apply_time)
     scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])
-    base = _abs_params(args.abs)
+    base = abs_params(args.abs)
     keys = list(_space(base.slip_decel_ref > 0.0))
     sums = []
     for _ in range(args.n):
@@ -297,7 +297,7 @@ def ensemble(args) -> None:
 
 
 def steps(args) -> None:
-    base = _abs_params(args.abs)
+    base = abs_params(args.abs)
     for dt in (1e-3, 2e-3 / 3, 5e-4, 2.5e-4):
         st, sims = _setup(args.friction, dt, args.pedal_apply_time)
         scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])

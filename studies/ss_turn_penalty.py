@@ -21,7 +21,7 @@ from abs_gym.paper import (
     MODELS,
     PROFILES,
     SURFACES,
-    _abs_params,
+    abs_params,
     friction_scaling_arg,
     study_scenarios,
     study_simulators,
@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     sims = study_simulators(args.friction_scaling or st["friction_scaling"],
                             st["ms_sigma_star"], st["dt"], args.cm_damping)  # fmt: skip
     scens = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])
-    ctrl = BoschAbs(_abs_params(st["abs_config"]))
+    ctrl = BoschAbs(abs_params(st["abs_config"]))
     labels = [f"{lo:g}-{hi:g}" if np.isfinite(hi) else f"{lo:g}-" for hi, lo in
               zip(BANDS[:-1], BANDS[1:], strict=True)]  # fmt: skip
     print("speed band [m/s]:", " ".join(f"{b:>7s}" for b in labels), "  total")

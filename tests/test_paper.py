@@ -291,7 +291,7 @@ def test_default_plant_brings_wet_within_10_percent_where_v0_was_17_percent_long
         st = PROFILES[name]
         sim = study_simulators(st["friction_scaling"], st["ms_sigma_star"])["wet", "contact_mass"]
         scen = study_scenarios(st["turn_hand_wheel_deg"], st["pedal_apply_time_s"])["straight"]
-        ctrl = BoschAbs(paper._abs_params(st["abs_config"]))
+        ctrl = BoschAbs(paper.abs_params(st["abs_config"]))
         d[name] = sim.run(scen, "contact_mass", "wet", ctrl).metrics["braking_distance_m"]
     assert d["v0"] == pytest.approx(47.04, rel=TOL_D)
     assert abs(d["default"] / paper_wet - 1.0) < 0.10 < abs(d["v0"] / paper_wet - 1.0)

@@ -60,3 +60,6 @@ _CODES = {
     TyreModel.MODIFIED_STRING: MODEL_MODIFIED_STRING,
     TyreModel.CONTACT_MASS: MODEL_CONTACT_MASS,
 }
+
+#: the three models' names in the paper's order (the one list; tables, suites, benchmarks)
+TYRE_MODELS: tuple[str, ...] = tuple(m.value for m in TyreModel)
