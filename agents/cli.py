@@ -5,7 +5,7 @@
     abs-gym benchmark [options]   # = python -m agents.benchmark: score policies on the splits
     abs-gym ceiling [options]     # = python -m agents.benchmark.ceiling: the ceiling table
     abs-gym paper [options]       # = python -m abs_gym.paper: the paper's manoeuvres and tables
-    abs-gym r13h [options]        # = python -m abs_gym.r13h: the UN R13-H tests
+    abs-gym r13h [options]        # = python -m abs_gym.sim.r13h: the UN R13-H tests
     abs-gym bench [mode] ...      # = python -m abs_gym.bench: speed and start-up benchmarks
     abs-gym sweep [options]       # = python -m agents.sweep: Ray Tune sweeps (extra "ray")
     abs-gym throughput [options]  # = python -m agents.throughput: training throughput
@@ -31,7 +31,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "the benchmark's ceiling per cell (CMA-ES; extra benchmark)",
     ),
     "paper": ("abs_gym.paper", "the paper's manoeuvres, tables and figures"),
-    "r13h": ("abs_gym.r13h", "the UN R13-H ABS type-approval tests of a controller"),
+    "r13h": ("abs_gym.sim.r13h.__main__", "the UN R13-H ABS type-approval tests of a controller"),
     "bench": ("abs_gym.bench.__main__", "speed, throughput and start-up benchmarks"),
     "sweep": ("agents.sweep", "training sweeps on Ray Tune (seeds, grids, Optuna)"),
     "throughput": ("agents.throughput", "PPO training throughput on the batched env"),

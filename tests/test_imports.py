@@ -4,7 +4,7 @@ Every ``import`` and ``from ... import`` of a module counts, function-local ones
 import hides a cycle, it does not remove it); imports under ``if TYPE_CHECKING:`` do not (they
 never run). The layers, lowest first (docs/architecture.md, "Layers"):
 
-    abs_gym.errors  <  abs_gym._paths, abs_gym._compile_notice  <  physics  <  params  <  sim, tyre  <  envs
+    abs_gym.errors, abs_gym.units  <  abs_gym._paths, abs_gym._compile_notice  <  physics  <  params  <  sim, tyre  <  envs
         <  abs_gym (the package's public API)  <  paper, bench, other top-level modules
         <  agents
 
@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("abs_gym", "agents")
 RANK = {
     "abs_gym.errors": 0,
+    "abs_gym.units": 0,
     "abs_gym._paths": 1,
     "abs_gym._compile_notice": 1,
     "abs_gym.physics": 2,

@@ -84,11 +84,11 @@ def test_adhesion_coefficient_formulas_of_appendix_2():
 
 
 def test_bosch_passes_and_no_abs_fails_the_r13h_suite_in_time(tmp_path, capsys):
-    """``python -m abs_gym.r13h``: the table and the JSON; the Bosch ABS passes every test,
+    """``python -m abs_gym.sim.r13h``: the table and the JSON; the Bosch ABS passes every test,
     no ABS fails every no-lock criterion; each suite (sweeps included) within 60 s."""
     import json
 
-    from abs_gym.r13h import main
+    from abs_gym.sim.r13h.__main__ import main
 
     assert main(["--json", str(tmp_path / "r13h.json")]) == 0
     out = capsys.readouterr().out

@@ -1,4 +1,4 @@
-"""``python -m abs_gym.r13h``: the UN R13-H Annex 6 anti-lock tests for the Bosch ABS and no
+"""``python -m abs_gym.sim.r13h``: the UN R13-H Annex 6 anti-lock tests for the Bosch ABS and no
 ABS (abs_gym.sim.r13h; docs/r13h.md).
 
 Prints one table: every criterion of every scenario with its value and PASS/FAIL per controller
@@ -6,8 +6,8 @@ Prints one table: every criterion of every scenario with its value and PASS/FAIL
 then each controller's verdict per scenario and the time the whole suite took for it (the
 Appendix 2 adhesion sweeps included: the cache is cleared before each controller).
 
-    python -m abs_gym.r13h                          # contact_mass tyre, Bosch and no ABS
-    python -m abs_gym.r13h --tyre-model all --json out/r13h.json
+    python -m abs_gym.sim.r13h                          # contact_mass tyre, Bosch and no ABS
+    python -m abs_gym.sim.r13h --tyre-model all --json out/r13h.json
 """
 
 from __future__ import annotations
@@ -80,7 +80,9 @@ def table(results: dict, tyre_model: str, controllers) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m abs_gym.r13h", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m abs_gym.sim.r13h", description=__doc__.split("\n")[0]
+    )
     ap.add_argument("--tyre-model", default="contact_mass",
                     help="stretched_string, modified_string, contact_mass or all")  # fmt: skip
     ap.add_argument("--controllers", default="bosch,none", help="comma list of: bosch, none")
