@@ -16,8 +16,8 @@ import dataclasses
 from collections.abc import Sequence
 
 from abs_gym.errors import ConfigError
+from abs_gym.params.enums import TYRE_MODELS
 
-TYRE_MODELS = ("stretched_string", "modified_string", "contact_mass")
 SURFACES = ("dry", "wet", "snow")
 MANOEUVRES = ("straight", "turn")
 

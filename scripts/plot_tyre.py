@@ -24,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.surface import (  # noqa: E402
     DEFAULT_FRICTION_SCALING,
     friction_scale,
@@ -35,7 +36,7 @@ from abs_gym.physics.magic_formula import mf_forces  # noqa: E402
 from abs_gym.tyre.rig import run_rig  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 LABELS = {"stretched_string": "stretched string", "modified_string": "modified string",
           "contact_mass": "contact mass"}  # fmt: skip
 U70 = 70.0 / 3.6

@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.physics import abs_bosch as K
 from abs_gym.physics import state as S
 from abs_gym.sim.controllers import BoschAbs
@@ -56,7 +57,7 @@ def summary(tr, m, t_brake):
 
 if __name__ == "__main__":
     scen = sys.argv[1] if len(sys.argv) > 1 else "straight"
-    for model in ("stretched_string", "modified_string", "contact_mass"):
+    for model in TYRE_MODELS:
         for surf in ("dry", "wet", "snow"):
             tr, m = run(scen, model, surf)
             print(model, surf, summary(tr, m, get_scenario(scen).t_brake), flush=True)

@@ -20,6 +20,7 @@ import sys
 
 import numpy as np
 
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.transient import default_transient  # noqa: E402
 from abs_gym.physics.magic_formula import (  # noqa: E402
     mf_fx_fy,
@@ -81,7 +82,7 @@ def sigma():
 def phases():
     decel_a = BoschAbs().params.decel_a
     tb = get_scenario("straight").t_brake
-    for mo in ("stretched_string", "modified_string", "contact_mass"):
+    for mo in TYRE_MODELS:
         for su in SURF:
             tr, m = D.run("straight", mo, su)
             t = tr["t"]

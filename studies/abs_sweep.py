@@ -14,11 +14,12 @@ import sys
 import numpy as np
 
 from abs_gym.params.abs import default_bosch_abs  # noqa: E402
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.sim.controllers import BoschAbs  # noqa: E402
 from abs_gym.sim.scenarios import get_scenario  # noqa: E402
 from studies import abs_diag as D  # noqa: E402
 
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 SURF = ("dry", "wet", "snow")
 PAPER = {
     "straight": {

@@ -16,6 +16,7 @@ import argparse
 import dataclasses
 import time
 
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.sensors import SensorParams
 from agents.baselines import BoschAbsPolicy
 from agents.evaluate import evaluate_policy, resolve_policy
@@ -51,9 +52,7 @@ def main(argv=None):
     ap.add_argument("--r-nominal", type=float, default=None)
     ap.add_argument("--surfaces", nargs="+", default=["dry", "wet", "snow"])
     ap.add_argument("--manoeuvres", nargs="+", default=["straight", "turn"])
-    ap.add_argument(
-        "--tyre-models", nargs="+", default=["stretched_string", "modified_string", "contact_mass"]
-    )
+    ap.add_argument("--tyre-models", nargs="+", default=list(TYRE_MODELS))
     ap.add_argument("--policies", nargs="+", default=["bosch", "shipped"])
     ap.add_argument("--adapt", action="store_true", help="radius_adaptation=True")
     ap.add_argument("--sensor", choices=["ideal", "tone_ring"], default="ideal")

@@ -15,13 +15,11 @@ import gymnasium as gym
 import numpy as np
 
 from abs_gym.envs import PLANT_ID
+from abs_gym.params.enums import TYRE_MODELS
 from agents.baselines import BoschAbsPolicy
 
 CELLS = [
-    (t, s, m)
-    for t in ("stretched_string", "modified_string", "contact_mass")
-    for s in ("dry", "wet", "snow")
-    for m in ("straight", "turn")
+    (t, s, m) for t in TYRE_MODELS for s in ("dry", "wet", "snow") for m in ("straight", "turn")
 ]
 
 

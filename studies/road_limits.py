@@ -25,6 +25,7 @@ import numpy as np
 
 import abs_gym.sim.simulator as simulator_module
 from abs_gym.errors import SimulationError
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.road import ISO_CLASSES, RoadProfile
 from abs_gym.params.surface import Surface
 from abs_gym.physics import state as S
@@ -32,7 +33,7 @@ from abs_gym.sim.ride import cross_slope, ride_speed_limit, road_holding_ratio
 from abs_gym.sim.scenarios import get_scenario
 from abs_gym.sim.simulator import Simulator
 
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 
 
 def cell(sim, cls: str, v: float, runs: int, rng: np.random.Generator) -> dict:

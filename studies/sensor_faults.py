@@ -11,9 +11,10 @@ import argparse
 import numpy as np
 
 from abs_gym import simulate
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.sensors import SensorParams
 
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 SURFACES = ("dry", "wet", "snow")
 
 FAULTS = {

@@ -19,11 +19,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+from abs_gym.params.enums import TYRE_MODELS
 from agents.evaluate import benchmark_suite, evaluate_policy, load_sb3_policy, summarise
 
 ROOT = Path(__file__).resolve().parents[1]  # the repository (train.py, configs/)
 
-TYRES = ("stretched_string", "modified_string", "contact_mass")
+TYRES = TYRE_MODELS
 
 
 def model_folder(run: Path) -> Path:

@@ -21,6 +21,8 @@ import sys
 import tarfile
 from pathlib import Path
 
+from abs_gym.params.enums import TYRE_MODELS
+
 
 def repo_root() -> Path:
     """The checkout holding this ``abs_gym`` (the current tree of a comparison)."""
@@ -124,7 +126,7 @@ ITEMS = [
         ("env", "env steps/s"),
         ("venv256", "env steps/s"),
     )
-    for m in ("stretched_string", "modified_string", "contact_mass")
+    for m in TYRE_MODELS
 ]
 
 

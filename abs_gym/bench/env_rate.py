@@ -14,9 +14,10 @@ import numpy as np
 
 from abs_gym.envs.braking import AbsBrakingEnv
 from abs_gym.envs.vector import AbsBrakingVectorEnv
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.physics.integrate import step_batch, step_batch_serial
 
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 
 
 def single_env_rate(model: str, seconds: float = 2.0) -> float:

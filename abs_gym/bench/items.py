@@ -37,10 +37,11 @@ import numpy as np
 import abs_gym
 from abs_gym.envs.braking import AbsBrakingEnv
 from abs_gym.envs.vector import AbsBrakingVectorEnv
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.sim.batch import VehicleBatch
 from abs_gym.sim.simulator import Simulator
 
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 N_SUB = 10
 QUICK = {"step_s": 1.0, "batch_s": 0.1, "env_steps": 1000, "venv_calls": 20}
 

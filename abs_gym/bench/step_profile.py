@@ -34,7 +34,7 @@ import time
 import numpy as np
 from numba import njit
 
-from abs_gym.params.enums import TyreModel
+from abs_gym.params.enums import TYRE_MODELS, TyreModel
 
 try:  # trees before the wheel-speed sensors (ac49223): no qs argument
     from abs_gym.params.sensors import SensorParams
@@ -119,7 +119,7 @@ from abs_gym.physics.suspension import suspension_force, tyre_vertical_force
 from abs_gym.physics.transient import N_TYRE_STATE, tyre_step
 from abs_gym.sim.simulator import Simulator, resolve_controller
 
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 # combined-slip MF evaluations per tyre and step (transient.py): stretched string 1 (forces at
 # the new state); modified string 3 (sigma* at u1, at u1 + h and at v1 + h, shared terms) + 1
 # + 1 at the new state; contact mass 3 (state + 2 neighbours) + 1 stage + 1 moment

@@ -13,6 +13,7 @@ import time
 import numpy as np
 from numba import njit
 
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.tir import default_tyre
 from abs_gym.params.transient import default_transient
 from abs_gym.physics.transient import N_TYRE_STATE, tyre_step
@@ -35,7 +36,7 @@ def _run(model, n, p, q, dt):
     return acc
 
 
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 
 
 def tyre_step_time(model, n: int = 20000, repeats: int = 7) -> tuple[float, float]:

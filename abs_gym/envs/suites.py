@@ -24,10 +24,10 @@ import dataclasses
 from typing import Any
 
 from abs_gym.errors import ConfigError
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.loading import closest
 from abs_gym.params.surface import load_surface
 
-TYRE_MODELS = ("stretched_string", "modified_string", "contact_mass")
 SURFACES = ("dry", "wet", "snow")
 MANOEUVRES = ("straight", "turn")
 SUITE_NAMES = ("paper", "robust", "r13h")

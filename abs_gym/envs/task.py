@@ -20,8 +20,7 @@ import numpy as np
 from abs_gym.envs import kernel as K
 from abs_gym.errors import ConfigError
 from abs_gym.params.loading import unknown_key_message
-
-G = 9.81
+from abs_gym.units import G
 
 #: action modes (``AbsBrakingEnv`` "Action Space"); "continuous" is the old name of
 #: "pressure_rate" (kept as an alias)

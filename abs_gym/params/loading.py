@@ -25,12 +25,13 @@ from typing import Any, TypeVar
 import yaml
 
 from abs_gym.errors import ConfigError
+from abs_gym.units import BAR, KMH
 
 T = TypeVar("T")
 
 UNIT_SUFFIXES: dict[str, float] = {
-    "_bar": 1.0e5,
-    "_kmh": 1.0 / 3.6,
+    "_bar": BAR,
+    "_kmh": KMH,
     "_deg": math.pi / 180.0,
     "_ms": 1.0e-3,
 }

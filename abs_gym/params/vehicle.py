@@ -31,8 +31,7 @@ from abs_gym.params.loading import (
     require_positive,
     require_range,
 )
-
-G = 9.81  # [m/s^2] standard gravity used throughout the vehicle model
+from abs_gym.units import G
 
 
 @dataclass(frozen=True)

@@ -44,13 +44,13 @@ import numpy as np
 from abs_gym.errors import ConfigError
 from abs_gym.params.road import N0, RoadProfile
 from abs_gym.params.vehicle import VehicleParams
+from abs_gym.units import G
 
 #: the road-holding limit: sigma of the dynamic tyre load over the static load, each axle
 RATIO_MAX = 1.0
 #: the cross-slope limit: sigma of the road's tilt between the tracks times this factor must stay
 #: below the car's static rollover angle
 TILT_SIGMAS = 4.0
-G = 9.81
 _N_GRID = 2000  # log-spaced spatial frequencies of the integral
 _V_HI = 250.0  # [m/s] the speed-limit search stops here ("no limit")
 

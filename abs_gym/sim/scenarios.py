@@ -31,9 +31,8 @@ import numpy as np
 
 from abs_gym.errors import ConfigError
 from abs_gym.params import loading
+from abs_gym.units import BAR, KMH
 
-KMH = 1.0 / 3.6
-BAR = 1.0e5
 TURN_HAND_WHEEL_DEG = 20.0
 """Hand-wheel angle [deg, counter-clockwise] of the ``"turn"`` scenario (module docstring)."""
 PEDAL_APPLY_TIME = 0.15
