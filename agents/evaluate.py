@@ -24,7 +24,7 @@ the installed abs_gym has it). Each episode yields one row (see ``ROW_FIELDS``);
 averages the rows of a cell (mean and standard deviation over seeds).
 
 This module runs policies (:func:`evaluate_policy`, :func:`record_episode`) and holds the CLI;
-the suite is :mod:`agents.suite`, the tables :mod:`agents.scores`, the plots
+the suite is :mod:`agents.cases`, the tables :mod:`agents.scores`, the plots
 :mod:`agents.plots`, the SB3 adapter :mod:`agents.sb3_policy` (all re-exported here).
 """
 
@@ -48,8 +48,9 @@ from abs_gym.envs import PLANT_ID
 from abs_gym.envs.core import ACTION_MODES, BrakingCore
 from abs_gym.errors import ConfigError
 from agents.baselines import BoschAbsPolicy, IdealSlipPolicy, NoAbsPolicy
+from agents.cases import MANOEUVRES, SURFACES, TYRE_MODELS, Case, benchmark_suite, suite_cases
 from agents.plots import plot_scores, plot_traces
-from agents.r13h_scores import r13h_table
+from agents.r13h_policy import r13h_table
 from agents.sb3_policy import SB3Policy, load_sb3_policy
 from agents.scores import (
     METRICS,
@@ -61,7 +62,6 @@ from agents.scores import (
     summarise,
     write_scores,
 )
-from agents.suite import MANOEUVRES, SURFACES, TYRE_MODELS, Case, benchmark_suite, suite_cases
 
 __all__ = [
     "BUILTIN_POLICIES",

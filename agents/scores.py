@@ -23,7 +23,7 @@ import numpy as np
 from abs_gym.envs.core import LEGACY_METRICS, SCORE_METRICS
 from abs_gym.envs.core import friction_limit_ratio as friction_limit_ratio  # re-exported
 from abs_gym.errors import ConfigError
-from agents.suite import TYRE_MODELS
+from agents.cases import TYRE_MODELS
 
 #: metrics taken from the env's final ``info`` (see AbsBrakingEnv "Episode End")
 METRICS = SCORE_METRICS

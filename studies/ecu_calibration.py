@@ -19,8 +19,8 @@ import time
 from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.sensors import SensorParams
 from agents.baselines import BoschAbsPolicy
+from agents.cases import benchmark_suite
 from agents.evaluate import evaluate_policy, resolve_policy
-from agents.suite import benchmark_suite
 
 SHIPPED = "agents/pretrained/ppo_slip_published"
 

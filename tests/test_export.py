@@ -17,11 +17,11 @@ pytest.importorskip("onnxruntime")
 pytest.importorskip("stable_baselines3")
 
 from abs_gym.errors import ConfigError  # noqa: E402
+from agents.cases import benchmark_suite  # noqa: E402
 from agents.evaluate import evaluate_policy, resolve_policy  # noqa: E402
 from agents.export import OnnxPolicy, compare, export_onnx, main, sample_observations  # noqa: E402
 from agents.policy_io import PolicyIO  # noqa: E402
 from agents.sb3_policy import SB3Policy, load_sb3_policy  # noqa: E402
-from agents.suite import benchmark_suite  # noqa: E402
 
 SHIPPED = Path(__file__).resolve().parents[1] / "agents" / "pretrained" / "ppo_slip_published"
 

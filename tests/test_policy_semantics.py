@@ -18,9 +18,9 @@ from abs_gym.errors import ConfigError
 
 pytest.importorskip("stable_baselines3")
 
+from agents.cases import Case  # noqa: E402
 from agents.evaluate import run_episode  # noqa: E402
 from agents.sb3_policy import load_sb3_policy  # noqa: E402
-from agents.suite import Case  # noqa: E402
 
 SHIPPED = Path(__file__).resolve().parents[1] / "agents" / "pretrained" / "ppo_slip_published"
 CASE = Case("contact_mass", "dry", "straight", 1000)

@@ -280,9 +280,9 @@ def test_runner_hook_scores_another_controller_on_the_same_runs():
     assert b.controller == "runner"
 
     # the agents' Bosch policy acting through the env (valve mode), with the product's runner
-    # (agents.r13h_scores; its criteria against the simulator's: tests/test_suites.py)
+    # (agents.r13h_policy; its criteria against the simulator's: tests/test_suites.py)
     from agents.evaluate import make_eval_env, resolve_policy
-    from agents.r13h_scores import env_runner
+    from agents.r13h_policy import env_runner
 
     policy = resolve_policy("bosch")
     runner = env_runner(policy, "contact_mass", lambda: make_eval_env(policy, default_mode=True))
@@ -347,7 +347,7 @@ def test_env_runner_honours_every_override():
     sensor and faults reach the env; plant overrides, which the env cannot take, are refused,
     as are run overrides for a runner that cannot take them."""
     from agents.evaluate import make_eval_env, resolve_policy
-    from agents.r13h_scores import env_runner
+    from agents.r13h_policy import env_runner
 
     policy = resolve_policy("bosch")
     env = make_eval_env(policy, default_mode=True)

@@ -10,8 +10,8 @@ import abs_gym  # noqa: F401  (registers the env ids)
 from abs_gym.envs.suites import ROBUST_R13H_RUNS, suite_cells
 from abs_gym.errors import ConfigError
 from abs_gym.sim.r13h import env_episodes
+from agents.cases import benchmark_suite, suite_cases
 from agents.evaluate import evaluate_policy, main
-from agents.suite import benchmark_suite, suite_cases
 
 ENV = "abs_gym/AbsBraking-v2"
 
@@ -94,7 +94,7 @@ def test_r13h_criteria_of_a_policy_through_the_env():
     lane and boundary margins within 0.05 m."""
     from abs_gym.sim import r13h as R
     from agents.evaluate import make_eval_env, resolve_policy
-    from agents.r13h_scores import env_runner
+    from agents.r13h_policy import env_runner
 
     pol = resolve_policy("bosch")
     runner = env_runner(pol, "contact_mass", lambda: make_eval_env(pol, default_mode=True))

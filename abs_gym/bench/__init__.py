@@ -14,7 +14,7 @@ Modes (and the public functions behind them):
 * ``profile``: one physics step per part, us of CPU time (:func:`profile`); with
   ``--baseline REF`` REF's and the current kernels alternating (:func:`compare_profiles`).
 * ``lanes``: the scalar Magic Formula against the vectorised lane kernel, ns per tyre
-  (:mod:`abs_gym.bench.mf_lanes`, issue 14 spike).
+  (:mod:`abs_gym.bench.lanes`, issue 14 spike).
 * ``startup``: cold start (a fresh process with an empty numba cache) and warm start, per
   phase: import, make, reset, first step, first ``simulate()``; ``--baseline REF`` alternates
   with REF's tree (:mod:`abs_gym.bench.startup`).
@@ -31,9 +31,9 @@ from __future__ import annotations
 
 from abs_gym.bench.compare import (
     ITEMS,
+    baseline_table,
     compare,
     compare_profiles,
-    compare_table,
     export_ref,
     items_of_kinds,
     repo_root,
@@ -59,7 +59,7 @@ __all__ = [
     "batch_throughput",
     "compare",
     "compare_profiles",
-    "compare_table",
+    "baseline_table",
     "env_rate_table",
     "export_ref",
     "items_of_kinds",

@@ -105,11 +105,11 @@ def main(argv=None) -> None:
         if args.baseline:
             items = bench.items_of_kinds(args.items)
             rows = bench.compare(args.baseline, args.rounds or 5, items)
-            print(bench.compare_table(args.baseline, rows))
+            print(bench.baseline_table(args.baseline, rows))
         else:
             print(bench.throughput_table(bench.batch_throughput(args.quick, args.sim_seconds)))
     elif args.mode == "lanes":
-        from abs_gym.bench import mf_lanes as ml
+        from abs_gym.bench import lanes as ml
 
         r = args.rounds or 7
         print(

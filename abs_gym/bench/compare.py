@@ -157,7 +157,7 @@ def compare(ref: str, rounds: int = 5, items=None) -> list[dict]:
     return rows
 
 
-def compare_table(ref: str, rows: list[dict]) -> str:
+def baseline_table(ref: str, rows: list[dict]) -> str:
     """The report of :func:`compare` (a Markdown table under two header lines)."""
     peer = rows[0]["peer"] if rows else None
     lines = [f"current tree vs {ref} (interleaved, best of the rounds, one numba thread)"]

@@ -213,7 +213,7 @@ def parse_manoeuvres(value: Any) -> tuple:
     runs, each an episode with the run's own friction map and speed) and R13-H run labels; or a
     :class:`~abs_gym.sim.scenarios.Scenario` (or a list of them): the episode runs that scenario
     (its speed, steering and pressure programmes; ``speed`` does not apply) on the episode's
-    surface, e.g. an R13-H run with other test conditions (``agents.r13h_scores``)."""
+    surface, e.g. an R13-H run with other test conditions (``agents.r13h_policy``)."""
     if isinstance(value, Scenario):
         return (value,)
     if isinstance(value, (tuple, list)) and value and all(isinstance(v, Scenario) for v in value):

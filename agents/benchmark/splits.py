@@ -42,7 +42,7 @@ import numpy as np
 
 from abs_gym.errors import ConfigError
 from abs_gym.params.surface import Surface, load_surface
-from agents.suite import MANOEUVRES, SURFACES, TYRE_MODELS, Case
+from agents.cases import MANOEUVRES, SURFACES, TYRE_MODELS, Case
 
 SPLITS = ("train", "test_in", "test_out")
 #: the reset seed of the test_in cells (that of ``python train.py``'s final table)

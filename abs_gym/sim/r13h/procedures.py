@@ -273,7 +273,7 @@ def run_r13h(
     ``traces_from_record(rows)`` of the state rows it recorded (from the brake application on
     is enough; every 2 ms or finer for the lock criterion). ``sensor``, ``faults``, ``seed``
     given here are passed on to it as keywords (a ConfigError if it does not take them). A
-    runner with a ``simulator`` attribute (``agents.r13h_scores.env_runner``: its env's plant)
+    runner with a ``simulator`` attribute (``agents.r13h_policy.env_runner``: its env's plant)
     has the Appendix 2 sweeps (no ABS, in the simulator) and the geometry done on that plant,
     and plant overrides (``vehicle=`` ...) are refused with it. ``runner.name`` (if set) labels
     the result.
