@@ -62,20 +62,19 @@ from typing import Any
 from abs_gym.errors import ConfigError
 from abs_gym.params.loading import read_yaml
 from agents.scores import seed_table
-from agents.sweep_trial import (
+from agents.sweep_config import (
     DISTRIBUTIONS,
     SEARCH_ALGORITHMS,
     TRIAL_METRICS,
     SearchConfig,
     SweepConfig,
     load_sweep_config,
-    load_trial_config,
-    run_trial,
     set_dotted,
     train_config_file,
     trial_seed,
     trial_train_data,
 )
+from agents.sweep_trial import load_trial_config, run_trial
 
 __all__ = [
     "DISTRIBUTIONS",
