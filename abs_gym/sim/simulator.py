@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from abs_gym.errors import ConfigError, SimulationError
+from abs_gym.errors import ConfigError
 from abs_gym.params import loading
 from abs_gym.params.brakes import BrakeParams, default_brakes
 from abs_gym.params.enums import TyreModel
@@ -57,20 +57,19 @@ from abs_gym.params.tyre import TyreParams
 from abs_gym.params.vehicle import VehicleParams, default_vehicle, load_vehicle
 from abs_gym.physics import road as RD
 from abs_gym.physics import state as S
-from abs_gym.physics.integrate import (
-    MAX_AIR,
-    MAX_ANGLE,
-    MAX_OMEGA,
-    MAX_RATE,
-    MAX_SPEED,
-    MAX_W,
-    STOP_OVERTRAVEL,
-    init_state,
-    run_one,
-)
+from abs_gym.physics.integrate import init_state, run_one
+from abs_gym.sim.health import health_error
 from abs_gym.sim.metrics import compute_metrics
 from abs_gym.sim.ride import check_road_speed
 from abs_gym.sim.scenarios import Scenario, get_scenario
+from abs_gym.sim.traces import (
+    TRACE_SLOTS,
+    add_road_traces,
+    contact_points,
+    road_heights,
+    traces_from_record,
+    traces_from_slots,
+)
 
 DEFAULT_DT = 1.0e-3  # [s] physics step chosen by the convergence study (docs/convergence.md)
 #: the Simulator constructor arguments that abs_gym.sim.api.simulate() accepts as overrides
@@ -193,161 +192,6 @@ class Result:
             f"controller={self.controller}: braking distance {m['braking_distance_m']:.2f} m, "
             f"stopping time {m['stopping_time_s']:.2f} s)"
         )
-
-
-_TRACE_SCALARS = {
-    "t": S.S_T,
-    "X": S.S_X,
-    "Y": S.S_Y,
-    "Z": S.S_Z,
-    "phi": S.S_PHI,
-    "theta": S.S_THETA,
-    "psi": S.S_PSI,
-    "U": S.S_U,
-    "V": S.S_V,
-    "W": S.S_W,
-    "p": S.S_P,
-    "q": S.S_Q,
-    "r": S.S_R,
-    "ax": S.O_AX,
-    "ay": S.O_AY,
-    "distance": S.S_DIST,
-    "p_master": S.O_PM,
-    "hand_wheel": S.O_HW,
-    "delta_FL": S.O_DELTA,
-    "delta_FR": S.O_DELTA + 1,
-}
-_TRACE_WHEELS = {
-    "omega": S.S_OMEGA,
-    "uw": S.O_UW,
-    "kappa": S.O_KAPPA,
-    "alpha": S.O_ALPHA,
-    "kappa_t": S.O_KAPPA_T,
-    "alpha_t": S.O_ALPHA_T,
-    "fx": S.O_FX,
-    "fy": S.O_FY,
-    "mz": S.O_MZ,
-    "fz": S.O_FZ,
-    "p_caliper": S.O_PCAL,
-    "brake_torque": S.O_TB,
-    "r_e": S.O_RE,
-    "susp_travel": S.O_SUSP,
-    "tyre_deflection": S.O_DEFL,
-    "z_unsprung": S.S_ZU,
-    "cmd": S.S_CMD,
-    "omega_measured": S.S_WSS,
-}
-TRACE_SLOTS = np.array(
-    list(_TRACE_SCALARS.values()) + [b + i for b in _TRACE_WHEELS.values() for i in range(4)],
-    dtype=np.int64,
-)
-"""The state slots the traces are made of (``traces_from_slots``): what ``Simulator.run``
-records per step unless the states are kept."""
-
-
-def traces_from_record(rec: np.ndarray) -> dict:
-    """Trace dict from recorded state rows (n, N_STATE). Units SI; angles rad; pressures Pa.
-
-    Scalars: t, X, Y, Z, phi, theta, psi, U, V, W, p, q, r, speed (hypot(U, V)), ax, ay,
-    distance (path length), p_master, hand_wheel, delta_FL, delta_FR.
-    Per wheel (n, 4): omega [rad/s], wheel_speed (omega * r_e) [m/s], uw (U_w), kappa, alpha
-    (kinematic slips, eqs 32-33), kappa_t, alpha_t (transient slips), fx, fy, mz (ISO-W rim
-    forces), fz, p_caliper, brake_torque, r_e, susp_travel (body corner minus wheel, bump
-    positive), tyre_deflection (from the unloaded tyre, relative to the road under the wheel;
-    negative: the tyre is off the ground by that much), z_unsprung, cmd (valve command),
-    omega_measured (the wheel speeds the ECU reads: the sensor model's output) [rad/s].
-    """
-    return traces_from_slots(np.asarray(rec)[:, TRACE_SLOTS])
-
-
-def traces_from_slots(rec: np.ndarray) -> dict:
-    """:func:`traces_from_record` of rows that hold only the slots ``TRACE_SLOTS`` (n, K)."""
-    cols = np.ascontiguousarray(rec.T)  # one transpose: every trace is then a contiguous copy
-    tr = {}
-    for j, name in enumerate(_TRACE_SCALARS):
-        tr[name] = cols[j].copy()
-    tr["speed"] = np.hypot(tr["U"], tr["V"])
-    j = len(_TRACE_SCALARS)
-    for name in _TRACE_WHEELS:
-        tr[name] = np.ascontiguousarray(cols[j : j + 4].T)
-        j += 4
-    tr["wheel_speed"] = tr["omega"] * tr["r_e"]
-    return tr
-
-
-_BOUNDS = {
-    S.S_U: MAX_SPEED,
-    S.S_V: MAX_SPEED,
-    S.S_W: MAX_W,
-    S.S_P: MAX_RATE,
-    S.S_Q: MAX_RATE,
-    S.S_R: MAX_RATE,
-    S.S_PHI: MAX_ANGLE,
-    S.S_THETA: MAX_ANGLE,
-}
-for _i in range(4):
-    _BOUNDS[S.S_OMEGA + _i] = MAX_OMEGA
-
-
-def health_error(
-    x: np.ndarray, bad: int, context: str = "", pv: np.ndarray | None = None,
-    p: np.ndarray | None = None,
-) -> SimulationError:  # fmt: skip
-    """The SimulationError for slot ``bad`` of state ``x`` (names the state, the bound, the
-    time and, for the bounds relative to the road, what happened); ``pv``, ``p``: the packed
-    vehicle and tyre the run used (their stops and rim give the bounds' values)."""
-    names = S.state_names()
-    name = names[bad] if 0 <= bad < len(names) else f"slot {bad}"
-    v = x[bad]
-    t = x[S.S_T]
-    where = f" ({context})" if context else ""
-    if not math.isfinite(v):
-        return SimulationError(f"state {name!r} became non-finite ({v}) at t = {t:.4f} s{where}")
-    if S.O_SUSP <= bad < S.O_SUSP + 4 or S.O_DEFL <= bad < S.O_DEFL + 4:
-        msg = _road_bound_message(bad, v, x[S.S_PHI], x[S.S_THETA], pv, p)
-        return SimulationError(msg + f" at t = {t:.4f} s{where}")
-    bound = _BOUNDS.get(bad, float("nan"))
-    return SimulationError(
-        f"state {name!r} ran away: |{name}| = {abs(v):.4g} exceeds {bound:g} at t = {t:.4f} s{where}"
-    )
-
-
-def _road_bound_message(bad: int, v: float, roll: float, pitch: float, pv, p) -> str:
-    """What a suspension travel or tyre deflection outside its bound means (health_error)."""
-    from abs_gym.physics import body as B
-    from abs_gym.physics.integrate import rim_deflection
-
-    if pv is None or p is None:
-        pv = default_vehicle().pack()
-        p = default_tyre().pack()
-    if S.O_SUSP <= bad < S.O_SUSP + 4:
-        i = bad - S.O_SUSP
-        base = B.PV_CORNER + i * B.PV_CORNER_STRIDE
-        if v > 0:
-            clr = pv[base + B.C_BS_CLR]
-            return (
-                f"suspension {S.WHEELS[i]} went through its bump stop: travel {v:.4g} m exceeds "
-                f"the stop's clearance {clr:g} m + {STOP_OVERTRAVEL:g} m (suspension travel = "
-                "body corner minus wheel)"
-            )
-        clr = pv[base + B.C_RS_CLR]
-        return (
-            f"suspension {S.WHEELS[i]} went through its rebound stop: travel {v:.4g} m exceeds "
-            f"-({clr:g} m + {STOP_OVERTRAVEL:g} m) (suspension travel = body corner minus wheel)"
-        )
-    i = bad - S.O_DEFL
-    if v > 0:
-        d_rim = float(rim_deflection(p))
-        return (
-            f"tyre {S.WHEELS[i]} bottomed out: deflection {v:.4g} m exceeds {d_rim:.4g} m, where "
-            "the rim reaches the road (unloaded radius minus rim radius; tyre deflection = wheel "
-            "minus road height under it)"
-        )
-    return (
-        f"tyre {S.WHEELS[i]} is {-v:.4g} m above the road under it (more than {MAX_AIR:g} m, "
-        f"body roll {math.degrees(roll):.0f} deg, pitch {math.degrees(pitch):.0f} deg): the car "
-        + ("is rolling over" if abs(roll) > 0.35 else "was launched off the road")
-    )
 
 
 class Simulator:
@@ -505,14 +349,7 @@ class Simulator:
         slots = np.arange(S.N_STATE) if keep_states else TRACE_SLOTS
         rec = np.empty((n_steps // record_every + 2, slots.shape[0]))
         rec[0] = x[slots]
-        if commands is None:
-            cmd = np.ones(4)
-        else:
-            cmd = np.array(commands, dtype=np.float64).reshape(-1)
-            if cmd.shape != (4,) or not np.all(np.isin(cmd, (-1.0, 0.0, 1.0))):
-                raise ConfigError(
-                    f"commands must be four valve commands in {{-1, 0, +1}}, got {commands!r}"
-                )
+        cmd = _valve_commands(commands)
         args = (self.pv, self.p, self.q, self.qb, qa, road_arr, qs)
         t_stop = scenario.t_brake + 0.05
         if driver is None:
@@ -521,32 +358,10 @@ class Simulator:
                 slots, t_stop, scenario.v_stop,
             )  # fmt: skip
         else:
-            n_chunk = int(round(driver.period / self.dt))
-            if (
-                n_chunk < 1
-                or abs(n_chunk * self.dt - driver.period) > 1e-9
-                or (n_chunk % record_every)
-            ):
-                raise ConfigError(
-                    f"driver.period ({driver.period} s) must be a whole number of steps dt and "
-                    f"of record_every ({record_every}) steps"
-                )
-            driver.reset(x)
-            st = np.zeros_like(st)
-            sv = np.zeros_like(sv)
-            k = n_rec = 0
-            bad = -1
-            while k < n_steps:
-                sv[:] = driver.steer(x)
-                n = min(n_chunk, n_steps - k)
-                kk, nr, bad = run_one(
-                    x, rs, *args, st, sv, pt, pvv, cmd, self.dt, n, record_every,
-                    rec[1 + n_rec :], slots, t_stop, scenario.v_stop,
-                )  # fmt: skip
-                k += kk
-                n_rec += nr
-                if bad >= 0 or kk < n:
-                    break
+            k, n_rec, bad = self._run_driven(
+                driver, x, rs, args, st, sv, pt, pvv, cmd, n_steps, record_every, rec, slots,
+                t_stop, scenario.v_stop,
+            )  # fmt: skip
         if bad >= 0:
             raise health_error(
                 x, int(bad), f"{scenario.name}, {model.value}, {surface.name}", self.pv, self.p
@@ -559,6 +374,48 @@ class Simulator:
         metrics.update(fault_metrics(sens, fl, x if abs_on else None))
         states = rec if keep_states else None
         return Result(scenario, model, surface, cname, self.dt, traces, metrics, states)
+
+    def _run_driven(
+        self, driver, x, rs, args, st, sv, pt, pvv, cmd, n_steps, record_every, rec, slots,
+        t_stop, v_stop,
+    ) -> tuple[int, int, int]:  # fmt: skip
+        """``run_one`` in chunks of the driver's period, the driver's hand-wheel angle held over
+        each chunk (:meth:`run`'s ``driver``); returns (steps, records, bad slot or -1)."""
+        n_chunk = int(round(driver.period / self.dt))
+        if n_chunk < 1 or abs(n_chunk * self.dt - driver.period) > 1e-9 or (n_chunk % record_every):
+            raise ConfigError(
+                f"driver.period ({driver.period} s) must be a whole number of steps dt and "
+                f"of record_every ({record_every}) steps"
+            )
+        driver.reset(x)
+        st = np.zeros_like(st)
+        sv = np.zeros_like(sv)
+        k = n_rec = 0
+        bad = -1
+        while k < n_steps:
+            sv[:] = driver.steer(x)
+            n = min(n_chunk, n_steps - k)
+            kk, nr, bad = run_one(
+                x, rs, *args, st, sv, pt, pvv, cmd, self.dt, n, record_every,
+                rec[1 + n_rec :], slots, t_stop, v_stop,
+            )  # fmt: skip
+            k += kk
+            n_rec += nr
+            if bad >= 0 or kk < n:
+                break
+        return k, n_rec, bad
+
+
+def _valve_commands(commands) -> np.ndarray:
+    """The four constant valve commands of :meth:`Simulator.run` (default all +1, apply)."""
+    if commands is None:
+        return np.ones(4)
+    cmd = np.array(commands, dtype=np.float64).reshape(-1)
+    if cmd.shape != (4,) or not np.all(np.isin(cmd, (-1.0, 0.0, 1.0))):
+        raise ConfigError(
+            f"commands must be four valve commands in {{-1, 0, +1}}, got {commands!r}"
+        )
+    return cmd
 
 
 def fault_metrics(sensor, faults, x_end) -> dict:
@@ -577,41 +434,23 @@ def fault_metrics(sensor, faults, x_end) -> dict:
     return out
 
 
-def contact_points(traces: dict, vehicle: VehicleParams) -> tuple[np.ndarray, np.ndarray]:
-    """Global (X, Y) of the four contact points (n, 4) from the traces (the kernel's rule:
-    body position, yaw and the corner offsets)."""
-    c = np.cos(traces["psi"])[:, None]
-    s_ = np.sin(traces["psi"])[:, None]
-    xc = vehicle.corner_x[None, :]
-    yc = vehicle.corner_y[None, :]
-    return traces["X"][:, None] + c * xc - s_ * yc, traces["Y"][:, None] + s_ * xc + c * yc
-
-
-def add_road_traces(traces: dict, vehicle: VehicleParams, surface, road_arr) -> None:
-    """Add ``mu_contact`` (n, 4), the mu under each contact point, and ``road_height`` (n, 4)
-    [m] to the traces of a run on a map or a rough road."""
-    Xc, Yc = contact_points(traces, vehicle)
-    if isinstance(surface, FrictionMap):
-        traces["mu_contact"] = surface.mu_at(Xc, Yc)
-    else:
-        traces["mu_contact"] = np.full(Xc.shape, float(surface.mu))
-    hh = np.zeros(Xc.shape)
-    if road_arr[RD.R_PROF_N] > 0:
-        for i in range(4):
-            hh[:, i] = road_heights(road_arr, i % 2, Xc[:, i])
-    traces["road_height"] = hh
-
-
-def road_heights(road_arr: np.ndarray, track: int, X) -> np.ndarray:
-    """NumPy version of :func:`abs_gym.physics.road.road_height` (heights only)."""
-    X = np.asarray(X, dtype=float)
-    n = int(road_arr[RD.R_PROF_N])
-    if n == 0:
-        return np.zeros(X.shape)
-    dx = road_arr[RD.R_PROF_DX]
-    base = RD.R_HEADER + track * int(road_arr[RD.R_PROF_STRIDE])
-    tr = road_arr[base : base + n]
-    xp = np.arange(n + 1) * dx
-    g = np.interp(np.mod(X, n * dx), xp, np.append(tr, tr[0]))
-    f = np.clip((X - road_arr[RD.R_FADE_X0]) / road_arr[RD.R_FADE_LEN], 0.0, 1.0)
-    return f * g
+__all__ = [
+    "DEFAULT_DT",
+    "RUN_KEYS",
+    "SIM_KEYS",
+    "TRACE_SLOTS",
+    "Result",
+    "Simulator",
+    "add_road_traces",
+    "check_ecu_period",
+    "check_sensor_period",
+    "contact_points",
+    "fault_metrics",
+    "health_error",
+    "resolve_controller",
+    "resolve_surface",
+    "road_heights",
+    "traces_from_record",
+    "traces_from_slots",
+    "tyre_sides",
+]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from abs_gym.sim.r13h.config import LOCK_SLIP, LOCK_SPEED, T_BRAKE
-from abs_gym.sim.simulator import contact_points
+from abs_gym.sim.traces import contact_points
 
 
 def speed_fall_time(tr: dict, v_hi: float, v_lo: float, t_from: float) -> float:

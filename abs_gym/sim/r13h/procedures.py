@@ -36,7 +36,8 @@ from abs_gym.sim.r13h.measures import (
 )
 from abs_gym.sim.r13h.runs import run_specs
 from abs_gym.sim.scenarios import Scenario
-from abs_gym.sim.simulator import Simulator, contact_points, resolve_controller
+from abs_gym.sim.simulator import Simulator, resolve_controller
+from abs_gym.sim.traces import contact_points
 from abs_gym.units import KMH, G
 
 
