@@ -264,43 +264,11 @@ def seed_table(runs: Sequence[Sequence[dict]], labels: Sequence[str] | None = No
     if not data or "bosch" not in data[0] or "learned" not in data[0]:
         raise ValueError("seed_table: each run needs learned and bosch rows")
     cells = _sort_cells(data[0]["bosch"])
-    out_cells = []
-    n_short = n_lat_ok = n_turn = 0
-    gaps = []
-    for key in cells:
-        d = np.array([run["learned"][key]["braking_distance_m"] for run in data])
-        lat = np.array([run["learned"][key]["max_lateral_deviation_m"] for run in data])
-        b = data[0]["bosch"][key]
-        o = data[0].get("ideal_slip", {}).get(key)
-        db = b["braking_distance_m"]
-        do = o["braking_distance_m"] if o else math.nan
-        short = bool(d.mean() <= db)
-        n_short += short
-        gap = (db - d.mean()) / (db - do) if o and db - do > 0.05 else math.nan
-        if math.isfinite(gap):
-            gaps.append(gap)
-        c = {
-            "tyre_model": key[0],
-            "surface": key[1],
-            "manoeuvre": key[2],
-            "learned_mean_m": float(d.mean()),
-            "learned_sd_m": float(d.std(ddof=1)) if len(d) > 1 else 0.0,
-            "learned_min_m": float(d.min()),
-            "learned_max_m": float(d.max()),
-            "per_seed_m": [float(x) for x in d],
-            "bosch_m": db,
-            "oracle_m": do,
-            "ratio": float(d.mean() / db),
-            "le_bosch": short,
-            "gap_closed": gap,
-            "lat_learned_m": float(lat.mean()),
-            "lat_bosch_m": b["max_lateral_deviation_m"],
-        }
-        if key[2] == "turn":
-            n_turn += 1
-            c["lat_ok"] = bool(lat.mean() <= 1.1 * b["max_lateral_deviation_m"])
-            n_lat_ok += c["lat_ok"]
-        out_cells.append(c)
+    out_cells = [_seed_cell(data, key) for key in cells]
+    n_short = sum(c["le_bosch"] for c in out_cells)
+    gaps = [c["gap_closed"] for c in out_cells if math.isfinite(c["gap_closed"])]
+    turns = [c for c in out_cells if c["manoeuvre"] == "turn"]
+    n_turn, n_lat_ok = len(turns), sum(c["lat_ok"] for c in turns)
     per_seed = [
         int(
             sum(
@@ -310,24 +278,7 @@ def seed_table(runs: Sequence[Sequence[dict]], labels: Sequence[str] | None = No
         )
         for run in data
     ]
-    lines = [
-        "| tyre model | surface | manoeuvre | learned [m] mean ± sd | bosch [m] | oracle [m] "
-        "| learned / bosch | gap closed | lat. dev. learned / bosch [m] |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for c in out_cells:
-        gap_s = f"{100 * c['gap_closed']:.0f} %" if math.isfinite(c["gap_closed"]) else "-"
-        lat_s = ""
-        if c["manoeuvre"] == "turn":
-            lat_s = (
-                f"{c['lat_learned_m']:.2f} / {c['lat_bosch_m']:.2f}{'' if c['lat_ok'] else ' (!)'}"
-            )
-        lines.append(
-            f"| {c['tyre_model']} | {c['surface']} | {c['manoeuvre']} "
-            f"| {c['learned_mean_m']:.2f} ± {c['learned_sd_m']:.2f} | {c['bosch_m']:.2f} "
-            f"| {c['oracle_m']:.2f} | {c['ratio']:.3f}{'' if c['le_bosch'] else ' (!)'} "
-            f"| {gap_s} | {lat_s} |"
-        )
+    lines = _seed_table_lines(out_cells)
     spread = [c["learned_max_m"] - c["learned_min_m"] for c in out_cells]
     lines += [
         "",
@@ -349,6 +300,62 @@ def seed_table(runs: Sequence[Sequence[dict]], labels: Sequence[str] | None = No
         "gap_closed_mean": float(np.mean(gaps)) if gaps else math.nan,
         "markdown": "\n".join(lines),
     }
+
+
+def _seed_cell(data: list, key: tuple) -> dict:
+    """One cell of :func:`seed_table`: the learned distances over the runs against Bosch's and
+    the oracle's (of the first run)."""
+    d = np.array([run["learned"][key]["braking_distance_m"] for run in data])
+    lat = np.array([run["learned"][key]["max_lateral_deviation_m"] for run in data])
+    b = data[0]["bosch"][key]
+    o = data[0].get("ideal_slip", {}).get(key)
+    db = b["braking_distance_m"]
+    do = o["braking_distance_m"] if o else math.nan
+    short = bool(d.mean() <= db)
+    gap = (db - d.mean()) / (db - do) if o and db - do > 0.05 else math.nan
+    c = {
+        "tyre_model": key[0],
+        "surface": key[1],
+        "manoeuvre": key[2],
+        "learned_mean_m": float(d.mean()),
+        "learned_sd_m": float(d.std(ddof=1)) if len(d) > 1 else 0.0,
+        "learned_min_m": float(d.min()),
+        "learned_max_m": float(d.max()),
+        "per_seed_m": [float(x) for x in d],
+        "bosch_m": db,
+        "oracle_m": do,
+        "ratio": float(d.mean() / db),
+        "le_bosch": short,
+        "gap_closed": gap,
+        "lat_learned_m": float(lat.mean()),
+        "lat_bosch_m": b["max_lateral_deviation_m"],
+    }
+    if key[2] == "turn":
+        c["lat_ok"] = bool(lat.mean() <= 1.1 * b["max_lateral_deviation_m"])
+    return c
+
+
+def _seed_table_lines(out_cells: list) -> list[str]:
+    """The Markdown table of :func:`seed_table`'s cells."""
+    lines = [
+        "| tyre model | surface | manoeuvre | learned [m] mean ± sd | bosch [m] | oracle [m] "
+        "| learned / bosch | gap closed | lat. dev. learned / bosch [m] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in out_cells:
+        gap_s = f"{100 * c['gap_closed']:.0f} %" if math.isfinite(c["gap_closed"]) else "-"
+        lat_s = ""
+        if c["manoeuvre"] == "turn":
+            lat_s = (
+                f"{c['lat_learned_m']:.2f} / {c['lat_bosch_m']:.2f}{'' if c['lat_ok'] else ' (!)'}"
+            )
+        lines.append(
+            f"| {c['tyre_model']} | {c['surface']} | {c['manoeuvre']} "
+            f"| {c['learned_mean_m']:.2f} ± {c['learned_sd_m']:.2f} | {c['bosch_m']:.2f} "
+            f"| {c['oracle_m']:.2f} | {c['ratio']:.3f}{'' if c['le_bosch'] else ' (!)'} "
+            f"| {gap_s} | {lat_s} |"
+        )
+    return lines
 
 
 #: the key of :func:`validation_scores` that each ``eval.criterion`` ranks by

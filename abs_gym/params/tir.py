@@ -287,13 +287,7 @@ def parse_tir(path: str | Path) -> TirFile:
             continue
         if "=" not in s:
             if table_mode and section is not None:
-                cells = _strip_comment(s).split()
-                row = []
-                for c in cells:
-                    v = _number(c)
-                    if v is None or not math.isfinite(v):
-                        raise err(lineno, f"table row in [{section}]: {c!r} is not a number")
-                    row.append(v)
+                row = _table_row(s, section, functools.partial(err, lineno))
                 if row:
                     tables[section][1].append(tuple(row))
                 continue
@@ -305,32 +299,7 @@ def parse_tir(path: str | Path) -> TirFile:
         key = key.upper()
         if section is None:
             raise err(lineno, f"{key} = ... is outside any [SECTION]")
-        rest = rest.strip()
-        quoted = False
-        if rest[:1] in ("'", '"'):
-            q = rest[0]
-            end = rest.find(q, 1)
-            if end < 0:
-                raise err(lineno, f"unterminated quote in the value of {key}")
-            value: float | str = rest[1:end]
-            after = rest[end + 1 :].strip()
-            if after and after[0] not in "$!":
-                raise err(lineno, f"unexpected text {after!r} after the quoted value of {key}")
-            quoted = True
-        else:
-            vtext = _strip_comment(rest).strip()
-            if not vtext:
-                raise err(lineno, f"{key} has no value")
-            num = _number(vtext)
-            if num is None:
-                if key in STRING_KEYS and re.fullmatch(r"[A-Za-z0-9_.\-]+", vtext):
-                    value = vtext
-                else:
-                    raise err(lineno, f"value of {key} is not a number: {vtext!r}")
-            elif not math.isfinite(num):
-                raise err(lineno, f"value of {key} is not a finite number: {vtext!r}")
-            else:
-                value = num
+        value, quoted = _parse_value(key, rest.strip(), functools.partial(err, lineno))
         if section == "UNITS":
             if key in units and units[key].value != value:
                 raise err(lineno, f"[UNITS] {key} given twice (line {units[key].line} and here)")
@@ -352,6 +321,42 @@ def parse_tir(path: str | Path) -> TirFile:
         sections=tuple(sections),
         units=units,
     )
+
+
+def _table_row(s: str, section: str, fail) -> tuple[float, ...]:
+    """The numbers of one table row of ``[section]`` (``fail(msg)``: the error to raise)."""
+    row = []
+    for c in _strip_comment(s).split():
+        v = _number(c)
+        if v is None or not math.isfinite(v):
+            raise fail(f"table row in [{section}]: {c!r} is not a number")
+        row.append(v)
+    return tuple(row)
+
+
+def _parse_value(key: str, rest: str, fail) -> tuple[float | str, bool]:
+    """(value, quoted) of ``KEY = rest``: a quoted string, a finite number or, for the keys of
+    :data:`STRING_KEYS`, a bare word (``fail(msg)``: the error to raise)."""
+    if rest[:1] in ("'", '"'):
+        q = rest[0]
+        end = rest.find(q, 1)
+        if end < 0:
+            raise fail(f"unterminated quote in the value of {key}")
+        after = rest[end + 1 :].strip()
+        if after and after[0] not in "$!":
+            raise fail(f"unexpected text {after!r} after the quoted value of {key}")
+        return rest[1:end], True
+    vtext = _strip_comment(rest).strip()
+    if not vtext:
+        raise fail(f"{key} has no value")
+    num = _number(vtext)
+    if num is None:
+        if key in STRING_KEYS and re.fullmatch(r"[A-Za-z0-9_.\-]+", vtext):
+            return vtext, False
+        raise fail(f"value of {key} is not a number: {vtext!r}")
+    if not math.isfinite(num):
+        raise fail(f"value of {key} is not a finite number: {vtext!r}")
+    return num, False
 
 
 def _detect_format(tf: TirFile) -> str:

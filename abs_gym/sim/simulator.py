@@ -334,11 +334,7 @@ class Simulator:
             raise ConfigError(f"record_every must be a positive int, got {record_every!r}")
         if abs_on:
             check_ecu_period(qa, self.dt)
-        sens = resolve_sensor(sensor)
-        check_sensor_period(sens, self.dt)
-        fl = parse_faults(faults)
-        rng = None if seed is None else np.random.default_rng(seed)
-        qs = pack_row(sens, fl, scenario.t_brake, rng)
+        sens, fl, qs = self._sensor_row(sensor, faults, seed, scenario.t_brake)
         rs = self.row_settings(scenario, model, surface, abs_on)
         x = np.zeros(S.N_STATE)
         init_state(x, rs, self.pv, self.p, self.q, qa, qs, scenario.v0)
@@ -374,6 +370,15 @@ class Simulator:
         metrics.update(fault_metrics(sens, fl, x if abs_on else None))
         states = rec if keep_states else None
         return Result(scenario, model, surface, cname, self.dt, traces, metrics, states)
+
+    def _sensor_row(self, sensor, faults, seed, t_brake):
+        """(sensor, faults, qs): the resolved sensors and faults of :meth:`run` and their packed
+        row (``seed``: the tone ring's noise draws)."""
+        sens = resolve_sensor(sensor)
+        check_sensor_period(sens, self.dt)
+        fl = parse_faults(faults)
+        rng = None if seed is None else np.random.default_rng(seed)
+        return sens, fl, pack_row(sens, fl, t_brake, rng)
 
     def _run_driven(
         self, driver, x, rs, args, st, sv, pt, pvv, cmd, n_steps, record_every, rec, slots,

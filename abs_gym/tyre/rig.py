@@ -244,45 +244,9 @@ def run_rig(
     produced non-finite values.
     """
     model = TyreModel.parse(tyre_model)
-    t_end = _finite_positive("t_end", t_end)
-    dt = _finite_positive("dt", dt)
-    if dt > t_end:
-        raise ValueError(f"run_rig: dt = {dt} must not exceed t_end = {t_end}")
-    n_steps = int(round(t_end / dt))
-    if n_steps > MAX_STEPS:
-        raise ValueError(f"run_rig: {n_steps} steps exceed the limit {MAX_STEPS}")
-    t = np.arange(n_steps + 1, dtype=np.float64) * dt
-    fz = _finite_positive("fz", fz, allow_zero=True)
-    try:
-        gamma = float(gamma)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"run_rig: gamma must be a number, got {gamma!r}") from exc
-    if not math.isfinite(gamma):
-        raise ValueError(f"run_rig: gamma must be finite, got {gamma!r}")
-    given = [n for n, v in (("omega", omega), ("kappa", kappa), ("brake_torque", brake_torque))
-             if v is not None]  # fmt: skip
-    if len(given) != 1:
-        raise ValueError(
-            "run_rig: give exactly one of omega (prescribed wheel speed), kappa (prescribed "
-            f"slip) or brake_torque (free wheel); got {given or 'none'}"
-        )
-    if init not in ("zero", "steady"):
-        raise ValueError(f"run_rig: init must be 'zero' or 'steady', got {init!r}")
-    if params is None:
-        from abs_gym.params.tir import default_tyre
-
-        params = default_tyre()
-    if transient is None:
-        from abs_gym.params.transient import default_transient
-
-        transient = default_transient()
-    from abs_gym.params import surface as surf_mod
-
-    scaling = surf_mod.check_friction_scaling(
-        surf_mod.DEFAULT_FRICTION_SCALING if friction_scaling is None else friction_scaling
-    )
-    p = np.ascontiguousarray(surf_mod.packed_for_scaling(params.pack(), scaling), np.float64)
-    q = np.ascontiguousarray(transient.pack(params), dtype=np.float64)
+    t, dt = _time_grid(t_end, dt)
+    fz, gamma = _check_rig_inputs(fz, gamma, omega, kappa, brake_torque, init)
+    params, p, q, scaling = _packed_tyre(params, transient, friction_scaling)
     mux, muy = _resolve_surface(surface, params, mu, scaling)
     re = float(mf_effective_radius(p, fz))
     if not (math.isfinite(re) and re > 0):
@@ -291,21 +255,7 @@ def run_rig(
     uw_s = _series("uw", uw, t)
     vw_s = _series("vw", vw, t)
     free = brake_torque is not None
-    tb = np.zeros_like(t)
-    vsx_in = np.zeros_like(t)
-    om0 = 0.0
-    if omega is not None:
-        vsx_in = uw_s - re * _series("omega", omega, t)  # eq (30)
-    elif kappa is not None:
-        vsx_in = -_series("kappa", kappa, t) * np.abs(uw_s)  # eq (32)
-    else:
-        tb = _series("brake_torque", brake_torque, t)
-        if np.any(tb < 0):
-            raise ValueError("run_rig: brake_torque must be >= 0 (it acts against rolling)")
-        i_w = _finite_positive("i_w", i_w)
-        om0 = uw_s[0] / re if omega0 is None else float(omega0)
-        if not math.isfinite(om0):
-            raise ValueError(f"run_rig: omega0 must be finite, got {omega0!r}")
+    vsx_in, tb, i_w, om0 = _wheel_inputs(t, re, uw_s, omega, kappa, brake_torque, i_w, omega0)
 
     s = np.zeros(N_TYRE_STATE)
     if init == "steady":
@@ -322,13 +272,7 @@ def run_rig(
     states = np.empty((n, N_TYRE_STATE))
     _rig_loop(model.code, p, q, uw_s, vw_s, vsx_in, tb, free, fz, gamma, mux, muy, re,
               float(i_w), om0, dt, s, omega_o, vsx_o, fx, fy, mz, kt, at, states)  # fmt: skip
-    for name, arr in (("fx", fx), ("fy", fy), ("mz", mz), ("states", states)):
-        if not np.all(np.isfinite(arr)):
-            i = int(np.flatnonzero(~np.all(np.isfinite(arr.reshape(n, -1)), axis=1))[0])
-            raise SimulationError(
-                f"run_rig: {model.value} produced non-finite {name} at t = {t[i]:.6g} s "
-                f"(dt = {dt}); reduce dt or check the inputs"
-            )
+    _check_finite_outputs(model, t, dt, (("fx", fx), ("fy", fy), ("mz", mz), ("states", states)))
     au = np.maximum(np.abs(uw_s), U_TRACE_FLOOR)
     kap = -vsx_o / au  # eq (32)
     alp = np.arctan(vw_s / au)  # eq (33)
@@ -342,6 +286,93 @@ def run_rig(
         fx=fx, fy=fy, mz=mz, fx_steady=fxs, fy_steady=fys, mz_steady=mzs, states=states,
         fz=fz, re=re, dt=dt,
     )  # fmt: skip
+
+
+def _wheel_inputs(t, re, uw_s, omega, kappa, brake_torque, i_w, omega0):
+    """(vsx_in, tb, i_w, om0): the prescribed slip velocity (from ``omega`` or ``kappa``), or for
+    a free wheel the brake torque series, the inertia and the initial wheel speed."""
+    tb = np.zeros_like(t)
+    vsx_in = np.zeros_like(t)
+    om0 = 0.0
+    if omega is not None:
+        vsx_in = uw_s - re * _series("omega", omega, t)  # eq (30)
+    elif kappa is not None:
+        vsx_in = -_series("kappa", kappa, t) * np.abs(uw_s)  # eq (32)
+    else:
+        tb = _series("brake_torque", brake_torque, t)
+        if np.any(tb < 0):
+            raise ValueError("run_rig: brake_torque must be >= 0 (it acts against rolling)")
+        i_w = _finite_positive("i_w", i_w)
+        om0 = uw_s[0] / re if omega0 is None else float(omega0)
+        if not math.isfinite(om0):
+            raise ValueError(f"run_rig: omega0 must be finite, got {omega0!r}")
+    return vsx_in, tb, i_w, om0
+
+
+def _time_grid(t_end, dt) -> tuple[np.ndarray, float]:
+    """The rig's time grid ``t = 0, dt, ..., t_end`` and the validated ``dt``."""
+    t_end = _finite_positive("t_end", t_end)
+    dt = _finite_positive("dt", dt)
+    if dt > t_end:
+        raise ValueError(f"run_rig: dt = {dt} must not exceed t_end = {t_end}")
+    n_steps = int(round(t_end / dt))
+    if n_steps > MAX_STEPS:
+        raise ValueError(f"run_rig: {n_steps} steps exceed the limit {MAX_STEPS}")
+    return np.arange(n_steps + 1, dtype=np.float64) * dt, dt
+
+
+def _check_rig_inputs(fz, gamma, omega, kappa, brake_torque, init) -> tuple[float, float]:
+    """The validated load and camber; exactly one wheel input; a known ``init``."""
+    fz = _finite_positive("fz", fz, allow_zero=True)
+    try:
+        gamma = float(gamma)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"run_rig: gamma must be a number, got {gamma!r}") from exc
+    if not math.isfinite(gamma):
+        raise ValueError(f"run_rig: gamma must be finite, got {gamma!r}")
+    given = [n for n, v in (("omega", omega), ("kappa", kappa), ("brake_torque", brake_torque))
+             if v is not None]  # fmt: skip
+    if len(given) != 1:
+        raise ValueError(
+            "run_rig: give exactly one of omega (prescribed wheel speed), kappa (prescribed "
+            f"slip) or brake_torque (free wheel); got {given or 'none'}"
+        )
+    if init not in ("zero", "steady"):
+        raise ValueError(f"run_rig: init must be 'zero' or 'steady', got {init!r}")
+    return fz, gamma
+
+
+def _packed_tyre(params, transient, friction_scaling):
+    """(params, p, q, scaling): the tyre (default ``default_tyre()``), its packed arrays for the
+    friction scaling and the packed transient parameters (default ``default_transient()``)."""
+    if params is None:
+        from abs_gym.params.tir import default_tyre
+
+        params = default_tyre()
+    if transient is None:
+        from abs_gym.params.transient import default_transient
+
+        transient = default_transient()
+    from abs_gym.params import surface as surf_mod
+
+    scaling = surf_mod.check_friction_scaling(
+        surf_mod.DEFAULT_FRICTION_SCALING if friction_scaling is None else friction_scaling
+    )
+    p = np.ascontiguousarray(surf_mod.packed_for_scaling(params.pack(), scaling), np.float64)
+    q = np.ascontiguousarray(transient.pack(params), dtype=np.float64)
+    return params, p, q, scaling
+
+
+def _check_finite_outputs(model, t: np.ndarray, dt: float, outputs) -> None:
+    """SimulationError naming the first non-finite output and its time."""
+    n = t.shape[0]
+    for name, arr in outputs:
+        if not np.all(np.isfinite(arr)):
+            i = int(np.flatnonzero(~np.all(np.isfinite(arr.reshape(n, -1)), axis=1))[0])
+            raise SimulationError(
+                f"run_rig: {model.value} produced non-finite {name} at t = {t[i]:.6g} s "
+                f"(dt = {dt}); reduce dt or check the inputs"
+            )
 
 
 def _harmonic(t: np.ndarray, x: np.ndarray, f: float) -> complex:
