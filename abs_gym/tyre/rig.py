@@ -262,17 +262,24 @@ def run_rig(
         vsx0 = uw_s[0] - re * om0 if free else vsx_in[0]
         tyre_init(model.code, s, uw_s[0], vw_s[0], vsx0, fz, gamma, mux, muy, p, q)
     n = t.shape[0]
-    omega_o = np.empty(n)
-    vsx_o = np.empty(n)
-    fx = np.empty(n)
-    fy = np.empty(n)
-    mz = np.empty(n)
-    kt = np.empty(n)
-    at = np.empty(n)
+    omega_o, vsx_o, fx, fy, mz, kt, at = (np.empty(n) for _ in range(7))
     states = np.empty((n, N_TYRE_STATE))
     _rig_loop(model.code, p, q, uw_s, vw_s, vsx_in, tb, free, fz, gamma, mux, muy, re,
               float(i_w), om0, dt, s, omega_o, vsx_o, fx, fy, mz, kt, at, states)  # fmt: skip
     _check_finite_outputs(model, t, dt, (("fx", fx), ("fy", fy), ("mz", mz), ("states", states)))
+    kap, alp, fxs, fys, mzs = _steady_traces(p, fz, gamma, mux, muy, uw_s, vw_s, vsx_o)
+    return RigResult(
+        model=model, t=t, uw=uw_s, vw=vw_s, omega=omega_o, vsx=vsx_o, kappa=kap, alpha=alp,
+        kappa_transient=kt, alpha_transient=at, u=states[:, 0].copy(), v=states[:, 1].copy(),
+        fx=fx, fy=fy, mz=mz, fx_steady=fxs, fy_steady=fys, mz_steady=mzs, states=states,
+        fz=fz, re=re, dt=dt,
+    )  # fmt: skip
+
+
+def _steady_traces(p, fz, gamma, mux, muy, uw_s, vw_s, vsx_o):
+    """(kappa, alpha, fx, fy, mz): the kinematic slips of the run and the steady-state forces
+    at them."""
+    n = uw_s.shape[0]
     au = np.maximum(np.abs(uw_s), U_TRACE_FLOOR)
     kap = -vsx_o / au  # eq (32)
     alp = np.arctan(vw_s / au)  # eq (33)
@@ -280,12 +287,7 @@ def run_rig(
     fys = np.empty(n)
     mzs = np.empty(n)
     _steady_trace(p, fz, gamma, mux, muy, kap, alp, fxs, fys, mzs)
-    return RigResult(
-        model=model, t=t, uw=uw_s, vw=vw_s, omega=omega_o, vsx=vsx_o, kappa=kap, alpha=alp,
-        kappa_transient=kt, alpha_transient=at, u=states[:, 0].copy(), v=states[:, 1].copy(),
-        fx=fx, fy=fy, mz=mz, fx_steady=fxs, fy_steady=fys, mz_steady=mzs, states=states,
-        fz=fz, re=re, dt=dt,
-    )  # fmt: skip
+    return kap, alp, fxs, fys, mzs
 
 
 def _wheel_inputs(t, re, uw_s, omega, kappa, brake_torque, i_w, omega0):

@@ -1,0 +1,192 @@
+"""The layout of the code: modules and functions a reader can hold, and the architecture map
+(docs/architecture.md, "Where things are") true to the tree. Read with ast, nothing imported.
+
+* No module of ``abs_gym`` or ``agents`` outside ``abs_gym/physics/`` (numba kernels only) is
+  longer than :data:`MODULE_LINES` lines, and no function outside the numba kernels longer than
+  :data:`FUNCTION_LINES` lines, except the entries of the allow-lists below, each with its
+  reason; an entry that no longer needs its exception fails too (the lists only shrink).
+* Every module of the two packages is named in the map's table, in the row of its folder, and
+  every module the table names exists there.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("abs_gym", "agents")
+MODULE_LINES = 500
+FUNCTION_LINES = 80
+#: decorators of the numba kernels (``numba.njit``, ``abs_gym.physics.jit.njit`` / ``entry``)
+KERNEL_DECORATORS = {"njit", "jit", "entry", "vectorize", "guvectorize", "cfunc"}
+
+#: modules over MODULE_LINES lines: path -> why
+LONG_MODULES = {
+    "abs_gym/envs/core.py": "BrakingCore and its 37 options: the robust training recipe is being "
+    "built there in parallel; its options become a named structure after that work lands",
+    "agents/benchmark/ceiling.py": "the ceiling search, in the benchmark package that the "
+    "parallel training-recipe work changes now",
+    "agents/benchmark/run.py": "the benchmark CLI and its report, changed by the parallel "
+    "training-recipe work now",
+    "agents/benchmark/splits.py": "the benchmark's cell lists, changed by the parallel "
+    "training-recipe work now",
+}
+#: functions over FUNCTION_LINES lines: "path:qualified name" -> why
+LONG_FUNCTIONS = {
+    "abs_gym/envs/core.py:BrakingCore.__init__": "its 37 keyword options (see LONG_MODULES)",
+    "agents/benchmark/ceiling.py:compute_ceiling": "see LONG_MODULES (benchmark package)",
+    "agents/benchmark/run.py:markdown": "see LONG_MODULES (benchmark package)",
+    "agents/benchmark/splits.py:_test_out_specs": "one literal list of the 34 held-out cells",
+}
+
+
+def _modules() -> list[Path]:
+    out = []
+    for top in PACKAGES:
+        out += [p for p in (ROOT / top).rglob("*.py") if "__pycache__" not in p.parts]
+    return sorted(out)
+
+
+def _rel(p: Path) -> str:
+    return p.relative_to(ROOT).as_posix()
+
+
+def _is_kernel(node: ast.AST) -> bool:
+    for d in getattr(node, "decorator_list", ()):
+        f = d.func if isinstance(d, ast.Call) else d
+        name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
+        if name in KERNEL_DECORATORS:
+            return True
+    return False
+
+
+def _functions(tree: ast.AST, prefix: str = ""):
+    """(qualified name, lines) of every function and method outside the numba kernels."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            if _is_kernel(node):
+                continue
+            name = prefix + node.name
+            yield name, node.end_lineno - node.lineno + 1
+            yield from _functions(node, name + ".")
+        elif isinstance(node, ast.ClassDef):
+            yield from _functions(node, prefix + node.name + ".")
+        else:
+            yield from _functions(node, prefix)
+
+
+def long_modules() -> dict[str, int]:
+    out = {}
+    for p in _modules():
+        if _rel(p).startswith("abs_gym/physics/"):
+            continue
+        n = len(p.read_text().splitlines())
+        if n > MODULE_LINES:
+            out[_rel(p)] = n
+    return out
+
+
+def long_functions() -> dict[str, int]:
+    out = {}
+    for p in _modules():
+        if _rel(p).startswith("abs_gym/physics/"):
+            continue
+        tree = ast.parse(p.read_text(), str(p))
+        for name, n in _functions(tree):
+            if n > FUNCTION_LINES:
+                out[f"{_rel(p)}:{name}"] = n
+    return out
+
+
+def test_the_measures_see_what_they_should():
+    """A test of the test: kernels are skipped, methods and nested functions are seen."""
+    src = (
+        "from numba import njit\n@njit(cache=True)\ndef k():\n" + "    x = 1\n" * 90 + "\n"
+        "class C:\n    def m(self):\n" + "        y = 1\n" * 85 + "\n"
+    )
+    found = dict(_functions(ast.parse(src)))
+    assert "k" not in found and found["C.m"] == 86
+    assert long_functions()  # the allow-listed ones at least
+
+
+def test_no_long_modules_outside_the_allow_list():
+    found = long_modules()
+    new = {k: v for k, v in found.items() if k not in LONG_MODULES}
+    assert not new, f"modules over {MODULE_LINES} lines (split them, or allow-list with why): {new}"
+    stale = sorted(set(LONG_MODULES) - set(found))
+    assert not stale, f"allow-listed modules no longer over {MODULE_LINES} lines: drop {stale}"
+
+
+def test_no_long_functions_outside_the_allow_list():
+    found = long_functions()
+    new = {k: v for k, v in found.items() if k not in LONG_FUNCTIONS}
+    assert not new, f"functions over {FUNCTION_LINES} lines (split, or allow-list with why): {new}"
+    stale = sorted(set(LONG_FUNCTIONS) - set(found))
+    assert not stale, f"allow-listed functions no longer over {FUNCTION_LINES} lines: {stale}"
+
+
+def test_every_exception_has_a_reason():
+    for why in list(LONG_MODULES.values()) + list(LONG_FUNCTIONS.values()):
+        assert len(why) > 20
+
+
+# ---- the architecture map ------------------------------------------------------------------
+
+_ROW = re.compile(r"^\| `((?:abs_gym|agents)(?:/[\w]+)*/)`[^|]*\| (.*) \|\s*$")
+_NAME = re.compile(r"`([\w]+\.py|[\w]+/)`")
+
+
+def map_rows() -> dict[str, set[str]]:
+    """{folder: the module file names (and sub-folders ``name/``) its table rows name}."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    rows: dict[str, set[str]] = {}
+    for line in text.splitlines():
+        m = _ROW.match(line)
+        if m:
+            rows.setdefault(m.group(1), set()).update(_NAME.findall(m.group(2)))
+    return rows
+
+
+def _tree_names(folder: str, rows: dict[str, set[str]]) -> set[str]:
+    """The modules under ``folder`` that its row must name (file names; the modules of a
+    sub-package without a row of its own count as the folder's, with the sub-package itself;
+    ``__init__.py`` and ``__main__.py`` are the package's, not named)."""
+    base = ROOT / folder
+    out = set()
+    for p in base.rglob("*.py"):
+        if "__pycache__" in p.parts or p.name in ("__init__.py", "__main__.py"):
+            continue
+        sub = p.parent.relative_to(base).parts
+        if any(folder + "/".join(sub[: i + 1]) + "/" in rows for i in range(len(sub))):
+            continue  # in a sub-package with its own row
+        if sub and not (p.parent / "__init__.py").exists():
+            continue  # a data folder
+        out.add(p.name)
+    for d in base.iterdir():
+        if d.is_dir() and (d / "__init__.py").exists() and (folder + d.name + "/") not in rows:
+            out.add(d.name + "/")
+    return out
+
+
+def test_the_architecture_map_names_every_module():
+    rows = map_rows()
+    assert "abs_gym/sim/" in rows and "agents/" in rows  # a test of the parser
+    packages = {
+        _rel(p.parent) + "/"
+        for top in PACKAGES
+        for p in (ROOT / top).rglob("__init__.py")
+        if "__pycache__" not in p.parts
+    }
+    for pkg in sorted(packages):
+        parent_row = any(pkg.startswith(f) and pkg != f for f in rows)
+        assert pkg in rows or parent_row, f"docs/architecture.md has no row for {pkg}"
+    for folder, names in sorted(rows.items()):
+        assert (ROOT / folder).is_dir(), f"docs/architecture.md: no folder {folder}"
+        have = _tree_names(folder, rows)
+        names = names - {"__init__.py", "__main__.py"}  # the package's own, may be named
+        missing = sorted(have - names)
+        assert not missing, f"docs/architecture.md, row {folder}: not named {missing}"
+        gone = sorted(names - have)
+        assert not gone, f"docs/architecture.md, row {folder}: no such modules {gone}"
