@@ -51,3 +51,16 @@ def test_console_script_is_installed():
         timeout=120,
     )
     assert r.returncode == 0 and "startup" in r.stdout
+
+
+def test_readme_commands_are_commands_of_the_script():
+    """The README's ``abs-gym WORD`` commands are commands of the script (``--help`` on each:
+    test_help_of_each_command), and ``python train.py`` stays its main command."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    used = set(re.findall(r"abs-gym\s+([a-z][a-z0-9]*)\b", text)) - {"COMMAND"}
+    assert {"train", "paper", "r13h", "evaluate", "benchmark", "bench"} <= used
+    assert used <= set(cli.COMMANDS), f"README names unknown commands {used - set(cli.COMMANDS)}"
+    assert "python train.py" in text
