@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from abs_gym._png import save_png
 from agents.scores import summarise
 
 
@@ -56,7 +57,7 @@ def plot_scores(rows: Sequence[dict], path: str | Path) -> None:
         ax.set_title(man)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, 110)
     plt.close(fig)
 
 
@@ -88,5 +89,5 @@ def plot_traces(traces: Sequence[dict], path: str | Path, title: str = "") -> No
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_png(fig, path, 100)
     plt.close(fig)

@@ -59,6 +59,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from abs_gym._png import save_png
 from abs_gym.errors import ConfigError
 from abs_gym.params.loading import read_yaml
 from agents.scores import seed_table
@@ -239,7 +240,7 @@ def plot_summary(result: Mapping, path: Path, title: str = "") -> None:
     ax.set_title(title or "sweep")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, 110)
     plt.close(fig)
 
 

@@ -22,6 +22,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from abs_gym._png import save_png
 from abs_gym.params.enums import TyreModel  # noqa: E402
 from abs_gym.sim.api import simulate  # noqa: E402
 
@@ -58,7 +59,7 @@ def plot_straight(out: Path, surface: str) -> Path:
     fig.suptitle(f"Open-loop straight-line braking, 70 km/h, {surface} (no ABS, 120 bar at 1 s)")
     fig.tight_layout()
     p = out / "open_loop_straight.png"
-    fig.savefig(p, dpi=110)
+    save_png(fig, p, 110)
     plt.close(fig)
     return p
 
@@ -99,7 +100,7 @@ def plot_turn(out: Path, surface: str) -> Path:
     fig.suptitle(f"Open-loop braking in a turn, 70 km/h, 90 deg CCW hand wheel, {surface}")
     fig.tight_layout()
     p = out / "open_loop_turn.png"
-    fig.savefig(p, dpi=110)
+    save_png(fig, p, 110)
     plt.close(fig)
     return p
 
@@ -124,7 +125,7 @@ def plot_step(out: Path, surface: str) -> Path:
     fig.suptitle(f"Open-loop step brake pressure with pulses, 34 km/h, {surface} (Fig. 18 set-up)")
     fig.tight_layout()
     p = out / "open_loop_step_pressure.png"
-    fig.savefig(p, dpi=110)
+    save_png(fig, p, 110)
     plt.close(fig)
     return p
 

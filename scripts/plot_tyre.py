@@ -24,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from abs_gym._png import save_png
 from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.surface import (  # noqa: E402
     DEFAULT_FRICTION_SCALING,
@@ -69,7 +70,7 @@ def plot_curves(path: Path) -> None:
     fig.suptitle(f"Steady-state Magic Formula, {tp.name} (surfaces: friction scaling "
                  f"'{DEFAULT_FRICTION_SCALING}')")  # fmt: skip
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, 110)
     plt.close(fig)
 
 
@@ -94,7 +95,7 @@ def plot_steps(path: Path) -> None:
     ax[0, 0].legend(fontsize=8)
     fig.suptitle(f"Transient tyre models on the rig: U_w = 70 km/h, Fz = {fz:.0f} N, dt = 0.1 ms")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, 110)
     plt.close(fig)
 
 

@@ -4,7 +4,7 @@ Every ``import`` and ``from ... import`` of a module counts, function-local ones
 import hides a cycle, it does not remove it); imports under ``if TYPE_CHECKING:`` do not (they
 never run). The layers, lowest first (docs/architecture.md, "Layers"):
 
-    abs_gym.errors, abs_gym.units  <  abs_gym._paths, abs_gym._compile_notice  <  physics  <  params  <  sim, tyre  <  envs
+    abs_gym.errors, abs_gym.units  <  abs_gym._paths, abs_gym._compile_notice, abs_gym._png  <  physics  <  params  <  sim, tyre  <  envs
         <  abs_gym (the package's public API)  <  paper, bench, other top-level modules
         <  agents
 
@@ -24,6 +24,7 @@ RANK = {
     "abs_gym.units": 0,
     "abs_gym._paths": 1,
     "abs_gym._compile_notice": 1,
+    "abs_gym._png": 1,
     "abs_gym.physics": 2,
     "abs_gym.params": 3,
     "abs_gym.sim": 4,

@@ -190,3 +190,48 @@ def test_the_architecture_map_names_every_module():
         assert not missing, f"docs/architecture.md, row {folder}: not named {missing}"
         gone = sorted(names - have)
         assert not gone, f"docs/architecture.md, row {folder}: no such modules {gone}"
+
+
+# ---- the docs ------------------------------------------------------------------------------
+
+DOCS_BYTES = 1_500_000  # docs/ in total: text, tables and compact figures
+
+
+def test_docs_stay_within_their_size_budget():
+    """docs/ is at most 1.5 MB: figures as palette PNGs (abs_gym._png.save_png writes every
+    figure of the package and its scripts so), one copy of each file."""
+    files = [p for p in (ROOT / "docs").rglob("*") if p.is_file()]
+    total = sum(p.stat().st_size for p in files)
+    assert total <= DOCS_BYTES, f"docs/ holds {total} bytes (budget {DOCS_BYTES})"
+    big_rgba = []
+    for p in files:
+        if p.suffix == ".png":
+            with open(p, "rb") as f:
+                head = f.read(26)
+            if head[25] != 3:  # IHDR colour type 3 = palette
+                big_rgba.append(_rel(p))
+    assert not big_rgba, f"full-colour PNGs (save with abs_gym._png.save_png): {big_rgba}"
+    seen: dict[bytes, str] = {}
+    for p in sorted(files):
+        data = p.read_bytes()
+        assert data not in seen, f"{_rel(p)} duplicates {seen.get(data)}"
+        seen[data] = _rel(p)
+
+
+def test_save_png_writes_a_palette_png(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from abs_gym._png import COLOURS, save_png
+
+    fig, ax = plt.subplots()
+    for k in range(12):
+        ax.plot([0, 1], [0, k])
+    save_png(fig, tmp_path / "f.png", 60)
+    plt.close(fig)
+    from PIL import Image
+
+    im = Image.open(tmp_path / "f.png")
+    assert im.mode == "P" and len(im.getcolors(256)) <= COLOURS

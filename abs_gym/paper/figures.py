@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from abs_gym._png import save_png
 from abs_gym.paper.reference import MODEL_LABEL, MODELS, SURFACES, WHEELS
 
 
@@ -51,7 +52,7 @@ def fig_straight(study: dict, surface: str, path: Path) -> None:
         a.grid(alpha=0.3)
     fig.suptitle(f"Straight-line ABS braking from 70 km/h, {surface} (paper Figs 5-10 style)")
     fig.tight_layout()
-    fig.savefig(path, dpi=60)
+    save_png(fig, path, 60)
     plt.close(fig)
 
 
@@ -90,7 +91,7 @@ def fig_turn(study: dict, model: str, surface: str, path: Path) -> None:
         f"{r.metrics['braking_distance_m']:.1f} m (paper Figs 11-16 style)"
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=60)
+    save_png(fig, path, 60)
     plt.close(fig)
 
 
@@ -116,7 +117,7 @@ def fig_paths(study: dict, path: Path) -> None:
         a.legend(fontsize=6)
     fig.suptitle("Vehicle paths, ABS braking while cornering from 70 km/h (paper Fig. 17 style)")
     fig.tight_layout()
-    fig.savefig(path, dpi=60)
+    save_png(fig, path, 60)
     plt.close(fig)
 
 
@@ -139,7 +140,7 @@ def fig_step(study: dict, path: Path) -> None:
     ax[-1].set_xlabel("t [s]")
     fig.suptitle("Step brake pressure, 34 km/h, dry, straight (paper Fig. 18 style)")
     fig.tight_layout()
-    fig.savefig(path, dpi=60)
+    save_png(fig, path, 60)
     plt.close(fig)
 
 
