@@ -1,5 +1,5 @@
 """A trained policy as a deployable controller: one ONNX graph from the env's observation to its
-action (issue 26, item 6).
+action (docs/deploy.md).
 
     python -m agents.export --policy agents/pretrained/ppo_slip_published --onnx out.onnx
     python -m agents.export --policy P --onnx out.onnx --check 2000 --bench 20000

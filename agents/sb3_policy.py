@@ -3,7 +3,7 @@
 stable_baselines3 (and with it torch) is imported inside the functions: evaluating the
 built-in policies (``bosch``, ``no_abs``, ``ideal_slip``) does not need it.
 
-A policy knows its env (issue 26, item 4): the :class:`PolicyIO` saved with it records what the
+A policy knows its env: the :class:`PolicyIO` saved with it records what the
 action and the observation of its training env meant (``semantics``,
 :meth:`abs_gym.envs.core.BrakingCore.action_semantics`). :meth:`SB3Policy.reset` with an env
 whose semantics differ raises a :class:`ConfigError` naming every difference;

@@ -165,7 +165,7 @@ def score_table(rows: Sequence[dict], tyre_model: str | None = None) -> str:
 
 
 def goal_table(rows: Sequence[dict], learned: str) -> str:
-    """Issue-6 goal check for policy ``learned``: per cell its distance beside Bosch, the
+    """The published goals' check for policy ``learned``: per cell its distance beside Bosch, the
     ideal-slip oracle and no ABS, whether it brakes no longer than Bosch, the turn's lateral
     deviation beside Bosch's, and the share of the Bosch-to-oracle gap it closes."""
     by = {(r["policy"], r["tyre_model"], r["surface"], r["manoeuvre"]): r for r in summarise(rows)}

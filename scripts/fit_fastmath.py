@@ -1,4 +1,4 @@
-"""Derive the polynomial coefficients of abs_gym/physics/fastmath.py (issue 14 spike).
+"""Derive the polynomial coefficients of abs_gym/physics/fastmath.py (the SIMD-lanes spike, docs/performance.md).
 
 Weighted linear least squares on 400 Chebyshev nodes in 50-digit arithmetic (mpmath), the
 weight making the residual the relative error of the final function (near-minimax):

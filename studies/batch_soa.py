@@ -1,4 +1,4 @@
-"""The vehicle step across the rows of a batch (struct of arrays): a measured prototype (issue 14).
+"""The vehicle step across the rows of a batch (struct of arrays): a measured prototype (docs/performance.md).
 
 Question: can the batch reach 4x ac49223's physics steps/s per core at N = 256 for the string
 models if the whole step, not only the four tyres of a vehicle, is vectorised across rows?

@@ -2,7 +2,7 @@
 
 For each tyre model and manoeuvre, runs dt = 2, 1, 0.5, 0.25 ms and reports the braking
 distance and the peak wheel force (max |F_x| over the wheels after the brake application) and
-their relative change when the step is halved. Criterion (issue 3): halving dt changes the
+their relative change when the step is halved. Criterion: halving dt changes the
 straight-line braking distance by < 0.5 % and the peak wheel force by < 1 %. Also: the scatter
 of the closed-loop (Bosch ABS) braking distance over six steps.
 
@@ -91,7 +91,7 @@ def to_markdown(rows, scatter=None) -> str:
         "Produced by `python -m studies.convergence_study` (fixed-step integration, see "
         "`abs_gym/physics/integrate.py`). For each run: braking distance d and peak wheel force "
         "F (max |F_x| over the four wheels after the brake application); the change columns "
-        "give the relative change from the previous (twice larger) step. Criterion (issue 3): "
+        "give the relative change from the previous (twice larger) step. Criterion: "
         "halving the step changes the straight-line d by < 0.5 % and F by < 1 %.",
         "",
         f"Default step chosen: **dt = {DEFAULT_DT * 1e3:g} ms** for all three tyre models.",

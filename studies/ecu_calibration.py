@@ -1,4 +1,4 @@
-"""ECU calibration study (issue 26, item 1): braking distances of the Bosch ABS and the shipped
+"""ECU calibration study (docs/sensors.md): braking distances of the Bosch ABS and the shipped
 policy for a tyre and an ECU rolling radius.
 
     python -m studies.ecu_calibration --tyre configs/tyre/pac2002_205_60R15.tir [--r-nominal 0.334] [--adapt]

@@ -1,4 +1,4 @@
-"""Residual mode with a zero action against the Bosch ABS baseline (issue 26, item 5).
+"""Residual mode with a zero action against the Bosch ABS baseline (docs/environment.md, the residual mode).
 
     python -m studies.residual_zero [--modulator valve|rate]
 

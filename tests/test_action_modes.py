@@ -142,7 +142,7 @@ def test_zero_action_residual_default_decision_period_is_the_bosch_distance():
 
 
 def test_residual_rate_modulator_is_the_previous_path_and_corrections_act():
-    """``residual_modulator="rate"``: the sum as a pressure rate (the behaviour before issue 26,
+    """``residual_modulator="rate"``: the sum as a pressure rate (the residual mode's behaviour before the valve modulator,
     a = 0 several per cent from Bosch on snow); ``"valve"``: a correction of at least 0.5 moves
     the valve command by one step (hold instead of apply keeps the pressure)."""
     opts = {"tyre_model": "contact_mass", "surface": "snow", "manoeuvre": "turn"}

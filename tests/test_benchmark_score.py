@@ -1,4 +1,4 @@
-"""The benchmark's normalised score, its statistics and ``python -m agents.benchmark`` (issue 25,
+"""The benchmark's normalised score, its statistics and ``python -m agents.benchmark`` (docs/benchmark.md,
 items 2 and 4). The ceiling table is a fake here (a stand-in module ``agents.benchmark.ceiling``)
 so that these tests do not depend on the ceiling's optimisation."""
 

@@ -1,5 +1,5 @@
 """The benchmark's splits: the cells and their labels, the train distribution, the held-out
-cells (issue 25, item 3)."""
+cells (docs/benchmark.md)."""
 
 import math
 import subprocess
@@ -50,7 +50,7 @@ def test_unknown_split_and_bad_cell_are_refused():
     assert "test_out" in SPLITS
 
 
-# ---- test_out and train (issue 25, item 3) ----------------------------------------------------
+# ---- test_out and train -----------------------------------------------------------------------
 
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,4 +1,4 @@
-"""The ECU's rolling-radius calibration and its online adaptation (issue 26, item 1).
+"""The ECU's rolling-radius calibration and its online adaptation (docs/sensors.md).
 
 The smaller tyre is the benchmark's 205/60R15 size variant of the default tyre
 (``configs/tyre/pac2002_205_60R15.tir``, ``scripts/derive_tyre_sizes.py``: unloaded radius

@@ -39,14 +39,14 @@ def test_core_constants_are_the_task_params():
     core = BrakingCore(1, action_mode="residual", reward_weights={"lock": 0.25})
     np.testing.assert_array_equal(core.cst, core.task.pack())
     assert core.weights.lock == 0.25 and core.task.n_ecu == 5
-    # the residual mode's Bosch command goes to the valve modulator (issue 26: a = 0 is Bosch)
+    # the residual mode's Bosch command goes to the valve modulator (a = 0 is Bosch)
     assert core.cmd_mode == 0 and core.action_mode == "residual"
     rate = BrakingCore(1, action_mode="residual", residual_modulator="rate")
     assert rate.cmd_mode == 1 and rate.cst[K.C_RES_VALVE] == 0.0 and core.cst[K.C_RES_VALVE] == 1
 
 
 def test_observation_filter_is_the_envs_not_the_bosch_config():
-    """Issue 13: the Bosch ABS's calibration no longer sets the agent's observation."""
+    """The Bosch ABS's calibration no longer sets the agent's observation."""
     qp = dataclasses.replace(default_bosch_abs(), filter_cutoff=9.0, r_nominal=0.31)
     core = BrakingCore(1, abs_params=qp)
     assert core.cst[K.C_FC] == 15.0 and core.cst[K.C_R_NOM] == 0.334

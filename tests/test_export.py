@@ -1,4 +1,4 @@
-"""The deployable controller (issue 26, item 6): the ONNX export reproduces the SB3 policy.
+"""The deployable controller (docs/deploy.md): the ONNX export reproduces the SB3 policy.
 
 Needs the optional extra ``export`` (onnx, onnxruntime); skipped without it.
 """

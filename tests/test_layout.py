@@ -235,3 +235,34 @@ def test_save_png_writes_a_palette_png(tmp_path):
 
     im = Image.open(tmp_path / "f.png")
     assert im.mode == "P" and len(im.getcolors(256)) <= COLOURS
+
+
+# ---- no tracker numbers ----------------------------------------------------------------------
+
+_ISSUE = re.compile(r"\bissues?[ -]#?\d+", re.I)
+#: files still to be worded without tracker numbers: path -> why they are not yet
+ISSUE_REFS_LEFT = {
+    "abs_gym/envs/braking.py": "its Version History moves to the CHANGELOG with the lead's work",
+    "abs_gym/envs/core.py": "changed by the parallel training-recipe work now",
+    "abs_gym/physics/mf_lanes.py": "changed by the parallel tyre-kernel work now",
+    "abs_gym/physics/tyre_lanes.py": "changed by the parallel tyre-kernel work now",
+    "agents/benchmark/score.py": "changed by the parallel training-recipe work now",
+}
+
+
+def test_no_tracker_numbers_in_code_and_docs():
+    """Code and docs say what a change was, not which tracker item asked for it."""
+    found = set()
+    for p in ROOT.rglob("*"):
+        if not p.is_file() or p.suffix not in (".py", ".md", ".yaml", ".yml", ".toml", ".tir"):
+            continue
+        rel = _rel(p)
+        parts = p.relative_to(ROOT).parts
+        if any(s.startswith(".") for s in parts) or parts[0] == "runs" or "egg-info" in rel:
+            continue  # hidden folders (git, caches), training runs, build metadata
+        if _ISSUE.search(p.read_text(errors="replace")):
+            found.add(rel)
+    new = sorted(found - set(ISSUE_REFS_LEFT))
+    assert not new, f"tracker numbers ('issue N') in {new}: say what they mean instead"
+    stale = sorted(set(ISSUE_REFS_LEFT) - found)
+    assert not stale, f"no tracker numbers left in {stale}: drop them from ISSUE_REFS_LEFT"

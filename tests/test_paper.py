@@ -346,7 +346,7 @@ def test_v0_profile_reproduces_the_first_release():
     d4 = {r["model"]: r["dry_m"] for r in t["table4"]}
     ts = {r["model"]: r["settling_time_s"] for r in t["step_test"]}
     # the closed loop is not smooth in round-off (ABS threshold crossings): the analytic Magic
-    # Formula partials of issue 14 (modified string, contact mass) moved these two straight dry
+    # Formula partials of the speed work (modified string, contact mass) moved these two straight dry
     # stops by 0.04 m (26.06 -> 26.10, 26.02 -> 26.06 m, 0.15 %): within the closed-loop scatter
     # over step sizes (docs/convergence.md), so they are checked to 0.5 %
     assert d2 == pytest.approx(
@@ -381,7 +381,7 @@ def test_cli_step_size(tmp_path):
     """--dt reaches every simulator of the study (dry straight, contact mass: 25.54 m at 1 ms,
     25.56 m at 0.5 ms) and the settings line. The closed loop is not smooth in
     round-off (ABS threshold crossings), so the value is checked to the convergence criterion,
-    0.5 %, not to the last digit (issue 14: the analytic contact-mass Jacobian changes round-off)."""
+    0.5 %, not to the last digit (the speed work's analytic contact-mass Jacobian changes round-off)."""
     import csv
 
     argv = ["--quick", "--out", str(tmp_path), "--no-progress", "--dt", "0.0005"]

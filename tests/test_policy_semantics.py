@@ -1,4 +1,4 @@
-"""A saved policy knows its env (issue 26, item 4): the action semantics recorded with it, the
+"""A saved policy knows its env: the action semantics recorded with it, the
 clear error in an env that differs, ``make_env``, and the policies saved before the record."""
 
 from __future__ import annotations

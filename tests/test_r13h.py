@@ -1,5 +1,5 @@
 """UN R13-H Annex 6 scenarios (abs_gym.sim.r13h), the lane-keeping driver and the env's R13-H
-and road options (issue 12, part A)."""
+and road options (docs/r13h.md)."""
 
 from __future__ import annotations
 

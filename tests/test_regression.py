@@ -6,7 +6,7 @@ instead of finite-difference Jacobians, block solves, shared trigonometry, ...) 
 open-loop results where they were. The references are the braking distance and the peak wheel
 force (max |F_x| after the brake application) of all 18 open-loop cells (3 tyre models x dry /
 wet / snow x straight / turn, package defaults of the one plant, dt = 1 ms, no ABS), recorded with
-the kernels of main at ac49223 (the plant, before the kernels of issue 14 "Speed" were merged);
+the kernels of main at ac49223 (the plant, before the kernels of the speed work, docs/performance.md, were merged);
 tolerance 0.1 %. (Against the first release's kernels, 2870ad4, the same cells under its defaults
 agreed within 3.6e-5 %; docs/performance.md.) The closed loop with the ABS is not
 a smooth function of round-off (threshold crossings), so it is guarded by the reproduction's own

@@ -1,5 +1,5 @@
 """The road under each wheel: friction maps and ISO 8608 road profiles (abs_gym.params.road,
-abs_gym.physics.road) and their effect on the vehicle (issue 12, part A)."""
+abs_gym.physics.road) and their effect on the vehicle (docs/road.md)."""
 
 from __future__ import annotations
 

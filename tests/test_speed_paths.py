@@ -1,4 +1,4 @@
-"""The shortcuts of issue 14 outside the kernels give the same results as the long way:
+"""The shortcuts of the speed work (docs/performance.md) outside the kernels give the same results as the long way:
 traces from the trace slots only, the per-process caches of loaded configs and of the
 friction multipliers (a changed file is loaded again)."""
 

@@ -14,7 +14,7 @@ Modes (and the public functions behind them):
 * ``profile``: one physics step per part, us of CPU time (:func:`profile`); with
   ``--baseline REF`` REF's and the current kernels alternating (:func:`compare_profiles`).
 * ``lanes``: the scalar Magic Formula against the vectorised lane kernel, ns per tyre
-  (:mod:`abs_gym.bench.lanes`, issue 14 spike).
+  (:mod:`abs_gym.bench.lanes`, the SIMD-lanes spike of docs/performance.md).
 * ``startup``: cold start (a fresh process with an empty numba cache) and warm start, per
   phase: import, make, reset, first step, first ``simulate()``; ``--baseline REF`` alternates
   with REF's tree (:mod:`abs_gym.bench.startup`).

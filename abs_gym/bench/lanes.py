@@ -1,4 +1,4 @@
-"""Micro-benchmark of the vectorised Magic Formula (issue 14 spike):
+"""Micro-benchmark of the vectorised Magic Formula (the SIMD-lanes spike, docs/performance.md):
 ``python -m abs_gym.bench lanes [--rounds R]``.
 
 One combined-slip evaluation (load terms + Fx, Fy, Mz) per tyre: the scalar kernel

@@ -1,7 +1,7 @@
 """The LFDM 24-DOF vehicle as a speed peer in the same run:
 ``python -m abs_gym.bench lfdm --lfdm PATH [--rounds N]``.
 
-Issue 14 compares the part of our physics step outside the tyre forces with the whole step of
+The speed work (docs/performance.md) compares the part of our physics step outside the tyre forces with the whole step of
 the uwsbel low-fidelity-dynamic-models (LFDM) 24-DOF vehicle (TMeasy tyres, half-implicit Euler
 at 1 ms). LFDM is not a dependency and is never vendored: build its
 ``paper/paper_results/timingTest`` yourself outside this repository (its CMake Release settings)

@@ -59,7 +59,7 @@ from abs_gym.physics.body import (
 from abs_gym.physics.brakes import MOD_N_STATE, brake_torque, modulator_step
 from abs_gym.physics.integrate import health_check, interp_program, step_one, wheel_spin_update
 
-try:  # the step with a caller's work array and the four-tyre lanes (issue 14)
+try:  # the step with a caller's work array and the four-tyre lanes (docs/performance.md)
     from abs_gym.physics.integrate import step_ws
     from abs_gym.physics.transient import Q_V_LOW
     from abs_gym.physics.tyre_lanes import (

@@ -149,7 +149,7 @@ class AbsBrakingVectorEnv(VectorEnv):
         """The episode choices of every row (per-row arrays) for ``info``, from
         ``BrakingCore.choice_info``. The arrays are kept and a row is refreshed only when its
         choice object changed (a reset): the per-row Python loop over the choices cost ~1 us per
-        row and step (issue 14)."""
+        row and step (docs/performance.md)."""
         core = self.core
         cols = self._ci_cols
         src = self._ci_src

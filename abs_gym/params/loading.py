@@ -164,7 +164,7 @@ def load(cls: type[T], path: str | Path) -> T:
     Frozen dataclasses are kept per process like the parsed YAML (keyed by class, path,
     modification time and size; a changed file is loaded again) and shared: they are
     immutable. ``Simulator.run`` loads the controller and surface files on every run, and
-    building them (type hints, checks) cost ~1 ms per run (issue 14)."""
+    building them (type hints, checks) cost ~1 ms per run (docs/performance.md)."""
     p = Path(path)
     frozen = dataclasses.is_dataclass(cls) and cls.__dataclass_params__.frozen  # type: ignore[attr-defined]
     key = None

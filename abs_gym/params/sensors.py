@@ -5,7 +5,7 @@ Values and sources: ``configs/sensors/tone_ring.yaml``; kernels and the packed l
 vehicle (:func:`pack_row`): the sensor, the per-episode noise draws (tooth-pitch errors, ring
 phases) and the episode's faults, so that one kernel argument carries them all.
 
-``SensorParams`` is also the env's own ECU description (issue 13: the observation no longer
+``SensorParams`` is also the env's own ECU description (the observation no longer
 reads the Bosch ABS configuration): ``ecu_period`` (the env's default control period and the
 sensor read period), ``filter_cutoff`` (the low-pass of the wheel-acceleration observation)
 and ``r_nominal`` (the rolling radius the ECU turns wheel speeds into peripheral speeds with;

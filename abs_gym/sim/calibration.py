@@ -1,4 +1,4 @@
-"""The ECU's rolling-radius calibration for the tyre a vehicle is given (issue 26, item 1).
+"""The ECU's rolling-radius calibration for the tyre a vehicle is given (docs/sensors.md).
 
 An ABS/ESC ECU turns wheel speeds [rad/s] into peripheral speeds [m/s] (speed estimate, slip
 estimates) with one rolling radius. Production ECUs are calibrated for the fitted tyre size and

@@ -180,7 +180,7 @@ t_hold_2_max_ms: 100.0
 slip_guard: 0.1959
 # The first release's guard also acted in the phase-4 hold after a release, so a wheel still
 # recovering was released again (44-75 % of the front pressure per release, 72 re-releases on the
-# snow rear channel in one stop: the review of issue 10); here it acts in phases 5-7 only.
+# snow rear channel in one stop: the review of the -v2 plant); here it acts in phases 5-7 only.
 slip_guard_phase_4: false
 
 # ---- the vehicle-speed estimate, adaptive mode (off) -------------------------------------------

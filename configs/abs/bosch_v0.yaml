@@ -15,7 +15,7 @@
 # Conversions used in the comments: g = 9.81 m/s^2; wheel peripheral <-> angular acceleration
 # with r_nominal = 0.334 m: 1 g peripheral = 29.4 rad/s^2.
 
-# ==== Calibration against the paper's Tables 2 and 4 (issue 4, 2026-12-12) ===================
+# ==== Calibration against the paper's Tables 2 and 4 (the first release, 2026-12-12) ===================
 # One parameter set for all tyre models and surfaces (paper: "The ABS parameters ... were kept
 # the same for all the tyre models"). Method, with the tools in studies/ (abs_diag.py traces the
 # controller's phases; abs_sweep.py random search; abs_coord.py coordinate descent):
