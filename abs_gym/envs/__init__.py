@@ -7,20 +7,9 @@ vectorization_mode="vector_entry_point", **kwargs)`` gives the batched numba
 into a Stable-Baselines3 VecEnv (:func:`abs_gym.envs.sb3.make_sb3_vec_env`: the same from
 kwargs).
 
-Version history (the dynamics for the same kwargs, Gymnasium's convention; CHANGELOG.md):
-
-* ``-v3``: the ``-v2`` plant with the task that a standard algorithm learns as its defaults
-  (:data:`TASK_V3`: the slip-target action every 10 ms, potential-based shaping, random tyre
-  model / surface / manoeuvre, 50-90 km/h; docs/training.md). Only the defaults differ:
-  ``-v3`` with kwargs that fix every option is ``-v2`` with the same kwargs.
-* ``-v2`` (2026-12-24): the contact mass's carcass damping 0.0045 s x stiffness (TMeasy's
-  xi = 0.5 estimate, configs/tyre/transient.yaml) instead of 0.002 s; the string models are
-  unchanged. Its defaults are the env class's own (the pressure-rate action every 2 ms, the
-  paper's 70 km/h straight stop, no shaping): :data:`PLANT_ID`.
-* ``-v1`` (2026-12-16, ``PLANT_V1``): "curve" friction scaling, configs/abs/bosch.yaml, the
-  kinematic sigma*, the 20 deg turn; carcass damping 0.002 s (MF-Swift's DAMP_RESIDUAL).
-* ``-v0`` (first release, ``PLANT_V0``): "peak" friction scaling, configs/abs/bosch_v0.yaml,
-  sigma* at the linear string's slip, the 90 deg turn, 0.15 s pedal ramp, damping 0.002 s.
+The ids (``-v3`` the main one, ``-v2`` the current plant with the env class's own defaults,
+``-v1`` and ``-v0`` the earlier plants, still registered) and what changed between them: the
+one version history, CHANGELOG.md, "Env ids: versions".
 """
 
 from gymnasium.envs.registration import register, registry
