@@ -53,8 +53,8 @@ from abs_gym.paper import (
 )
 from abs_gym.params.abs import BoschAbsParams
 from abs_gym.sim.controllers import BoschAbs
+from abs_gym.units import G
 
-G = 9.81
 V0 = 70.0 / 3.6
 MU = {"dry": 0.85, "wet": 0.5, "snow": 0.25}
 IDEAL = {su: V0 * V0 / (2.0 * mu * G) for su, mu in MU.items()}
