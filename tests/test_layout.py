@@ -266,3 +266,24 @@ def test_no_tracker_numbers_in_code_and_docs():
     assert not new, f"tracker numbers ('issue N') in {new}: say what they mean instead"
     stale = sorted(set(ISSUE_REFS_LEFT) - found)
     assert not stale, f"no tracker numbers left in {stale}: drop them from ISSUE_REFS_LEFT"
+
+
+_PATH = re.compile(
+    r"(?<![\w./-])((?:abs_gym|agents|configs|tests|studies|scripts|docs)/[\w./-]*[\w/])"
+)
+
+
+def test_paths_named_in_the_readme_and_the_map_exist():
+    """Every file or folder of the repository that README.md and docs/architecture.md name
+    exists (env ids such as ``abs_gym/AbsBraking-v3`` are not paths)."""
+    for doc in (ROOT / "README.md", ROOT / "docs" / "architecture.md"):
+        missing = sorted(
+            {
+                s
+                for s in _PATH.findall(doc.read_text())
+                if "AbsBraking" not in s
+                and not (ROOT / s).exists()
+                and not (doc.parent / s).exists()
+            }
+        )
+        assert not missing, f"{_rel(doc)} names paths that do not exist: {missing}"
