@@ -36,6 +36,8 @@ POLICY_ENV_KEYS = (
     "pressure_target_max_bar",
     "residual_scale",
     "residual_modulator",
+    "radius_adaptation",
+    "sensor_monitor",
 )
 
 
@@ -49,8 +51,22 @@ class EnvConfig:
     manoeuvre: str = "straight"
     speed_range_kmh: tuple = (50.0, 90.0)
     extra: Mapping = dataclasses.field(default_factory=dict)
+    #: the plants trained on, each a mapping of ``abs_gym.envs.mixture.PLANT_KEYS`` (tyre,
+    #: vehicle, sensor, ...) sharing the other options; empty: one plant, the env's defaults and
+    #: ``extra`` (:class:`abs_gym.envs.mixture.PlantMixtureVecEnv`)
+    plants: tuple = ()
 
     def __post_init__(self):
+        if self.plants:
+            from abs_gym.envs.mixture import PLANT_KEYS, check_plants
+
+            plants = check_plants(list(self.plants))
+            clash = sorted({k for p in plants for k in p if k in dict(self.extra)})
+            if clash:
+                raise ConfigError(f"env.plants and env.extra both set {clash}")
+            bad = [k for k in PLANT_KEYS if k in dict(self.extra)]
+            if bad:
+                raise ConfigError(f"env.extra sets plant options {bad}: put them in env.plants")
         if self.action_mode not in ACTION_MODES:
             raise ConfigError(
                 unknown_key_message(self.action_mode, ACTION_MODES, "env.action_mode")
@@ -140,12 +156,36 @@ class LearnerConfig:
     speed_observer: bool = False  # accelerometer + wheel-speed observer for the slip features
     slip_tracking: float = 0.0  # [1/s] weight of the privileged peak-slip tracking term
     slip_scale: float = 0.05  # slip error of one unit of that term
+    #: [1/s] weight of the lateral-excess term in the turn: -w dt max(0, |e_lat|/ref - hinge)^2
+    #: with ref the Bosch ABS's deviation at the episode's mu and speed (lateral_reference)
+    lateral_excess: float = 0.0
+    lateral_hinge: float = 0.9
+    lateral_reference: Mapping | None = None  # agents.lateral_reference.LateralReference fields
 
     def __post_init__(self):
+        if not (isinstance(self.lateral_excess, (int, float)) and self.lateral_excess >= 0):
+            raise ConfigError(f"learner.lateral_excess must be >= 0, got {self.lateral_excess!r}")
+        if not (isinstance(self.lateral_hinge, (int, float)) and self.lateral_hinge > 0):
+            raise ConfigError(f"learner.lateral_hinge must be > 0, got {self.lateral_hinge!r}")
+        if self.lateral_excess > 0 and self.lateral_reference is None:
+            raise ConfigError(
+                "learner.lateral_excess needs learner.lateral_reference "
+                "(python -m agents.lateral_reference prints one)"
+            )
+        if self.lateral_reference is not None:
+            self.reference()  # checked now: a bad table fails at load time
         if self.action not in ACTION_PARAMS:
             raise ConfigError(unknown_key_message(self.action, ACTION_PARAMS, "learner.action"))
         if not (isinstance(self.reward_shaping, (int, float)) and self.reward_shaping >= 0):
             raise ConfigError(f"learner.reward_shaping must be >= 0, got {self.reward_shaping!r}")
+
+    def reference(self):
+        """The :class:`~agents.lateral_reference.LateralReference` (None without one)."""
+        if self.lateral_reference is None:
+            return None
+        from agents.lateral_reference import LateralReference
+
+        return LateralReference.from_mapping(self.lateral_reference)
 
     @property
     def io(self) -> PolicyIO:
@@ -239,6 +279,7 @@ class TrainConfig:
         d = dataclasses.asdict(self)
         d["env"]["speed_range_kmh"] = list(self.env.speed_range_kmh)
         d["env"]["extra"] = dict(self.env.extra)
+        d["env"]["plants"] = [dict(p) for p in self.env.plants]
         d["eval"]["surfaces"] = list(self.eval.surfaces)
         d["eval"]["manoeuvres"] = list(self.eval.manoeuvres)
         if self.eval.speed_kmh is not None:

@@ -12,6 +12,7 @@ from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor, VecNorma
 
 from abs_gym.envs import observation as ob
 from abs_gym.envs.core import BrakingCore
+from abs_gym.envs.mixture import PlantMixtureVecEnv
 from abs_gym.envs.sb3 import make_sb3_vec_env
 from agents.config import TrainConfig
 from agents.policy_io import PolicyIO
@@ -55,6 +56,13 @@ class LearnerVecEnv(VecEnvWrapper):
     peak-braking-force slip (``BrakingCore.kappa_peak``): a dense signal of what the distance
     reward asks for, available within a few control periods of the action instead of over the
     whole stop. The policy itself never sees it.
+
+    ``lateral_excess`` (training only): in the turn (a curved intended path) each step also gets
+    ``-lateral_excess dt max(0, |e_lat| / ref - lateral_hinge)^2``, ``e_lat`` the lateral
+    deviation from the path, ``ref`` the Bosch ABS's maximum deviation at the episode's friction
+    and initial speed (``lateral_reference``, :class:`agents.lateral_reference.LateralReference`):
+    zero while the car stays within the hinge's share of what the baseline does, so it asks for
+    no trade of distance where the line is held, on dry roads and on snow alike.
     """
 
     def __init__(
@@ -64,7 +72,12 @@ class LearnerVecEnv(VecEnvWrapper):
         shaping: float = 1.0,
         slip_tracking: float = 0.0,
         slip_scale: float = 0.05,
+        lateral_excess: float = 0.0,
+        lateral_hinge: float = 0.9,
+        lateral_reference=None,
     ):
+        if lateral_excess > 0 and lateral_reference is None:
+            raise ValueError("lateral_excess needs a lateral_reference")
         n = io.n_obs(venv.observation_space.shape[0])
         bound = max(ob.OBS_BOUND, 2.0)
         obs_space = spaces.Box(-bound, bound, (n,), np.float64)
@@ -83,6 +96,22 @@ class LearnerVecEnv(VecEnvWrapper):
         self._v0 = np.ones(venv.num_envs)
         self._v = np.ones(venv.num_envs)
         self._vhat = None
+        self.lateral_excess = float(lateral_excess)
+        self.lateral_hinge = float(lateral_hinge)
+        self.lateral_reference = lateral_reference
+        self._lat_ref = np.full(venv.num_envs, np.inf)
+
+    def _set_lateral_refs(self, rows) -> None:
+        """The reference deviation of the episodes starting in ``rows`` (inf: a straight stop)."""
+        if self.lateral_excess <= 0:
+            return
+        b = self.core.batch
+        ref = self.lateral_reference(b.mu_peak()[rows], self._v0[rows])
+        self._lat_ref[rows] = np.where(b.path_curvature()[rows] != 0.0, ref, np.inf)
+
+    def _lateral_penalty(self) -> np.ndarray:
+        z = np.abs(self.core.batch.lateral_deviation()) / self._lat_ref - self.lateral_hinge
+        return self.lateral_excess * self.core.decision_period * np.maximum(z, 0.0) ** 2
 
     @property
     def raw_obs(self):
@@ -94,6 +123,7 @@ class LearnerVecEnv(VecEnvWrapper):
         self._raw = self.venv.reset()
         self._v0 = np.maximum(self.core.batch.speed(), 0.1)
         self._v = self._v0.copy()
+        self._set_lateral_refs(np.arange(self.num_envs))
         self._vhat = io.observer_init(self._raw)
         return io.observe(self._raw, self._vhat)
 
@@ -135,9 +165,12 @@ class LearnerVecEnv(VecEnvWrapper):
         shaped = rew + self.shaping * (self._v**2 - v_end**2) / self._v0**2
         if self.slip_tracking > 0:
             shaped = shaped - self._slip_penalty(v_now, dones)
+        if self.lateral_excess > 0:
+            shaped = shaped - self._lateral_penalty()
         self._v = v_now
         if dones.any():
             self._v0[dones] = np.maximum(v_now[dones], 0.1)
+            self._set_lateral_refs(np.nonzero(dones)[0])
         self._raw = obs
         self._vhat = io.observer_step(self._vhat, obs)
         if dones.any():
@@ -146,22 +179,36 @@ class LearnerVecEnv(VecEnvWrapper):
 
 
 def make_learner_vec_env(
-    venv, io: PolicyIO, shaping: float = 1.0, slip_tracking: float = 0.0, slip_scale: float = 0.05
+    venv,
+    io: PolicyIO,
+    shaping: float = 1.0,
+    slip_tracking: float = 0.0,
+    slip_scale: float = 0.05,
+    **lateral,
 ) -> LearnerVecEnv:
-    """``venv`` wrapped in a :class:`LearnerVecEnv` (see there)."""
-    return LearnerVecEnv(venv, io, shaping, slip_tracking=slip_tracking, slip_scale=slip_scale)
+    """``venv`` wrapped in a :class:`LearnerVecEnv` (see there; ``lateral``: its
+    ``lateral_excess``, ``lateral_hinge``, ``lateral_reference``)."""
+    return LearnerVecEnv(
+        venv, io, shaping, slip_tracking=slip_tracking, slip_scale=slip_scale, **lateral
+    )
 
 
 def make_train_env(
     cfg: TrainConfig, run_dir: Path | None = None, vecnormalize_path: Path | None = None
 ):
-    """The SB3 VecEnv (batched numba env, no subprocesses) wrapped in VecNormalize."""
-    venv = make_sb3_vec_env(cfg.n_envs, seed=cfg.seed, **cfg.env_kwargs())
+    """The SB3 VecEnv (batched numba env, no subprocesses; with ``env.plants`` one core per
+    plant, :class:`~abs_gym.envs.mixture.PlantMixtureVecEnv`) wrapped in VecNormalize."""
+    if cfg.env.plants:
+        venv = PlantMixtureVecEnv(cfg.n_envs, cfg.env.plants, seed=cfg.seed, **cfg.env_kwargs())
+    else:
+        venv = make_sb3_vec_env(cfg.n_envs, seed=cfg.seed, **cfg.env_kwargs())
     venv = VecMonitor(venv)  # episode statistics of the env's own reward
     lc = cfg.learner
     venv = make_learner_vec_env(
-        venv, cfg.io, lc.reward_shaping, slip_tracking=lc.slip_tracking, slip_scale=lc.slip_scale
-    )
+        venv, cfg.io, lc.reward_shaping, slip_tracking=lc.slip_tracking, slip_scale=lc.slip_scale,
+        lateral_excess=lc.lateral_excess, lateral_hinge=lc.lateral_hinge,
+        lateral_reference=lc.reference(),
+    )  # fmt: skip
     if vecnormalize_path is not None:
         venv = VecNormalize.load(str(vecnormalize_path), venv)
         venv.training = True

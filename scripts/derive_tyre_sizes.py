@@ -1,8 +1,10 @@
-"""Derive the benchmark's held-out tyre files of other sizes from the default PAC2002 235/60R16.
+"""Derive tyre files of other sizes from the default PAC2002 235/60R16.
 
-Writes ``configs/tyre/pac2002_205_60R15.tir`` and ``configs/tyre/pac2002_255_40R18.tir`` (the
-``test_out`` split of :mod:`agents.benchmark.splits`, kind ``tyre_size``), each with its
-derivation in the header. Usage: ``python scripts/derive_tyre_sizes.py [--check]`` (``--check``:
+Writes the benchmark's held-out sizes ``configs/tyre/pac2002_205_60R15.tir`` and
+``pac2002_255_40R18.tir`` (the ``test_out`` split of :mod:`agents.benchmark.splits`, kind
+``tyre_size``) and the training sizes ``pac2002_185_65R15.tir``, ``pac2002_215_60R16.tir``,
+``pac2002_225_45R17.tir`` (the ``train`` split: what the robust recipe,
+``configs/train/robust.yaml``, trains on), each with its derivation in the header. Usage: ``python scripts/derive_tyre_sizes.py [--check]`` (``--check``:
 fail if a shipped file differs from what this script writes).
 
 Scaling laws (the Magic Formula's own similarity: its p/q/r coefficients are dimensionless, with
@@ -44,13 +46,19 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCE = ROOT / "configs" / "tyre" / "pac2002_235_60R16.tir"
 INCH = 0.0254
 #: ETRTO load index -> load capacity [kg] (standard load, the indices used here)
-LOAD_INDEX_KG = {91: 615.0, 95: 690.0, 100: 800.0}
+LOAD_INDEX_KG = {88: 560.0, 91: 615.0, 95: 690.0, 100: 800.0}
 #: (width [m], aspect ratio, rim diameter [in], load index, measuring rim width [in])
 BASE = (0.235, 0.60, 16, 100, 6.5)
 SIZES = {
     "205_60R15": (0.205, 0.60, 15, 91, 6.0),
     "255_40R18": (0.255, 0.40, 18, 95, 8.5),
+    "185_65R15": (0.185, 0.65, 15, 88, 5.5),
+    "215_60R16": (0.215, 0.60, 16, 95, 6.5),
+    "225_45R17": (0.225, 0.45, 17, 91, 7.5),
 }
+#: the benchmark split each size belongs to (agents.benchmark.splits)
+SPLIT = {"205_60R15": "test_out", "255_40R18": "test_out",
+         "185_65R15": "train", "215_60R16": "train", "225_45R17": "train"}  # fmt: skip
 
 
 def _radius(w: float, ar: float, d_in: float) -> float:
@@ -78,14 +86,27 @@ def derived_values(size: str) -> dict[str, float]:
     }
 
 
+def _purpose(size: str) -> list[str]:
+    if SPLIT[size] == "test_out":
+        return [
+            "A size variant of the same tyre for the benchmark's held-out split (test_out, kind",
+            "tyre_size; docs/benchmark.md), not a measured tyre. Scaling laws (the script's"
+            " docstring):",
+        ]
+    return [
+        "A size variant of the same tyre for the benchmark's train split (what training",
+        "recipes may use; docs/benchmark.md), not a measured tyre. Scaling laws (the script's"
+        " docstring):",
+    ]
+
+
 def _header(size: str, vals: dict[str, float]) -> str:
     w, ar, d_in, li, rim_w = SIZES[size]
     pretty = f"{round(w * 1000)}/{round(ar * 100)}R{d_in}"
     lines = [
         f"abs_gym benchmark tyre: {pretty}, derived from the default PAC2002 235/60R16",
         "(configs/tyre/pac2002_235_60R16.tir) by scripts/derive_tyre_sizes.py; do not edit by hand.",
-        "A size variant of the same tyre for the benchmark's held-out split (test_out, kind",
-        "tyre_size; docs/benchmark.md), not a measured tyre. Scaling laws (the script's docstring):",
+        *_purpose(size),
         f"  UNLOADED_RADIUS = D/2 + AR W = {vals['UNLOADED_RADIUS']} m (235/60R16: 0.344 m);",
         f"  RIM_RADIUS = D/2 x (0.19 / 0.2032) = {vals['RIM_RADIUS']} m;"
         f" RIM_WIDTH = the ETRTO measuring rim {rim_w} J = {vals['RIM_WIDTH']} m;",

@@ -17,6 +17,7 @@ from agents.benchmark.splits import (
     TEST_OUT_TYRE_FILES,
     TEST_OUT_VEHICLE_FILES,
     TRAIN,
+    TRAIN_TYRE_FILES,
     BenchCell,
     TrainDistribution,
     cell_conditions,
@@ -102,16 +103,25 @@ def test_train_never_overlaps_test_out():
     # the distribution's own env options are inside it; held-out options are refused by name
     TRAIN.check_env_options(TRAIN.env_options())
     TRAIN.check_env_options(TRAIN.env_options(named_surfaces=True))
+    cfg_dir = ROOT / "configs"
+    TRAIN.check_env_options(  # a plant mixture of every train tyre file, vehicle and sensor
+        {**TRAIN.env_options(), "road": list(TRAIN.roads),
+         "plants": [{"tyre": str(cfg_dir / "tyre" / t), "sensor": "tone_ring"}
+                    for t in TRAIN.tyre_files]
+                   + [{"vehicle": str(cfg_dir / "vehicle" / v)} for v in TRAIN.vehicle_files]}
+    )  # fmt: skip
     tyre = str(ROOT / "configs" / "tyre" / TEST_OUT_TYRE_FILES[0])
     base = TRAIN.env_options()
     for bad, match in (
         ({"tyre": tyre}, "tyre"),
         ({"vehicle": str(ROOT / "configs" / "vehicle" / "ford_escort.yaml")}, "vehicle"),
         ({"surface": 0.15}, "mu 0.15"),
-        ({"surface": (0.2, 0.9)}, "mu 0.2"),
+        ({"surface": (0.15, 0.9)}, "mu 0.15"),
         ({"speed": 120 / 3.6}, "speed 120"),
         ({"road": "C"}, "road"),
-        ({"sensor": "tone_ring"}, "sensor 'tone_ring'"),
+        ({"speed": (30 / 3.6, 60 / 3.6)}, "speed 30"),
+        ({"plants": [{}, {"tyre": tyre}]}, "tyre"),
+        ({"plants": [{"sensor": "tone_ring"}], "road": ["A", "D"]}, "road 'D'"),
         ({"faults": [{"kind": "pump_weak", "factor": 0.3}]}, "faults"),
         ({"manoeuvre": "split_mu"}, "manoeuvre 'split_mu'"),
         ({"suite": "robust"}, "suite"),
@@ -140,8 +150,15 @@ def test_derived_tyre_files_follow_the_scaling_laws():
     )  # fmt: skip
     assert run.returncode == 0, run.stdout + run.stderr  # shipped files = the script's output
     base = read_tir(ROOT / "configs" / "tyre" / DEFAULT_TYRE_FILE).coefficients
+    sizes = (
+        (0.205, 0.6, 15, 615),
+        (0.255, 0.4, 18, 690),  # held out
+        (0.185, 0.65, 15, 560),
+        (0.215, 0.6, 16, 690),
+        (0.225, 0.45, 17, 615),
+    )  # train
     for name, (w, ar, d_in, load_kg) in zip(
-        TEST_OUT_TYRE_FILES, ((0.205, 0.6, 15, 615), (0.255, 0.4, 18, 690)), strict=True
+        TEST_OUT_TYRE_FILES + TRAIN_TYRE_FILES, sizes, strict=True
     ):
         t = read_tir(ROOT / "configs" / "tyre" / name)
         c = t.coefficients
@@ -254,3 +271,30 @@ def test_cells_are_reproducible_episodes():
     assert a == b
     other = _run("bosch", dataclasses.replace(cell, seed=cell.seed + 1))
     assert other["braking_distance_m"] != a["braking_distance_m"]
+
+
+def test_laden_vehicle_is_the_default_car_plus_its_payload():
+    """configs/vehicle/bmw320i_laden.yaml = scripts/derive_vehicle_variants.py's output, and its
+    mass, cg and pitch inertia are those of the default car plus the payload's point masses."""
+    from abs_gym.params.vehicle import load_vehicle
+
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "derive_vehicle_variants.py"), "--check"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stdout + run.stderr
+    v0 = load_vehicle(ROOT / "configs" / "vehicle" / "bmw320i.yaml")
+    v = load_vehicle(ROOT / "configs" / "vehicle" / "bmw320i_laden.yaml")
+    payload = ((68.0, 1.25, 0.55), (136.0, 2.05, 0.55), (21.0, 3.20, 0.60))
+    m = v0.sprung_mass + sum(p[0] for p in payload)
+    assert v.sprung_mass == pytest.approx(m, abs=1e-3)
+    assert v.a + v.b == pytest.approx(v0.a + v0.b, abs=1e-5)  # the same wheelbase
+    # first moments about the front axle and the ground: the new cg
+    x = (v0.sprung_mass * v0.a + sum(pm * px for pm, px, _ in payload)) / m
+    h = (v0.sprung_mass * v0.h_G + sum(pm * pz for pm, _, pz in payload)) / m
+    assert v.a == pytest.approx(x, abs=1e-5) and v.h_G == pytest.approx(h, abs=1e-5)
+    # pitch inertia about the new cg: Steiner for the body and the point masses
+    iyy = (v0.Iyy + v0.sprung_mass * ((v0.a - x) ** 2 + (v0.h_G - h) ** 2)
+           + sum(pm * ((px - x) ** 2 + (pz - h) ** 2) for pm, px, pz in payload))  # fmt: skip
+    assert v.Iyy == pytest.approx(iyy, abs=1e-2)
+    assert v.front == v0.front and v.rear == v0.rear  # suspension and unsprung masses unchanged

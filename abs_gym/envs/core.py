@@ -35,7 +35,13 @@ from abs_gym.envs.task import (  # noqa: F401  (ACTION_MODES, MODE_CODE, SLIP_SO
 from abs_gym.envs.task import reward_weights as reward_weights_of
 from abs_gym.errors import ConfigError, SimulationError
 from abs_gym.params.road import RoadProfile
-from abs_gym.params.sensors import FaultSpec, SensorParams, parse_faults, resolve_sensor
+from abs_gym.params.sensors import (
+    WHEEL_NAMES,
+    FaultSpec,
+    SensorParams,
+    parse_faults,
+    resolve_sensor,
+)
 from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
 from abs_gym.sim.batch import PARALLEL_MIN_ROWS, VehicleBatch
@@ -235,6 +241,7 @@ class BrakingCore:
         road: Any = None,
         suite: Any = None,
         radius_adaptation: bool = False,
+        sensor_monitor: bool = False,
     ):
         if parallel not in (None, True, False):
             raise ConfigError(f"parallel must be None (auto), True or False, got {parallel!r}")
@@ -248,6 +255,7 @@ class BrakingCore:
             shaping=shaping, shaping_gamma=shaping_gamma,
             max_episode_time=max_episode_time, v_stop=v_stop,
             weights=reward_weights_of(reward_weights), radius_adaptation=radius_adaptation,
+            sensor_monitor=sensor_monitor,
         )  # fmt: skip
         self.n = int(n_envs)
         self.parallel = (self.n >= PARALLEL_MIN_ROWS) if parallel is None else bool(parallel)
@@ -680,6 +688,8 @@ class BrakingCore:
             "numerical_failure": bool(self.failed[i]),
             "faults": [f.describe() for f in self.choices[i].faults],
         }
+        if self.task.sensor_monitor:  # the wheels whose sensor the ECU judged faulty
+            out["sensors_rejected"] = [WHEEL_NAMES[w] for w in range(4) if e[K.E_SFLAG + w] > 0.5]
         for old, new in LEGACY_METRICS.items():
             out[old] = out[new]
         if self.failed[i]:

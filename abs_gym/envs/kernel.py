@@ -66,7 +66,13 @@ E_BOSCH = E_PHI + 1  # ABS_N_STATE: the Bosch controller of the "residual" mode
 # task_reset_row, from the lead-in)
 E_WSCALE = E_BOSCH + ABS_N_STATE
 E_WS = E_WSCALE + 1  # 4 corrected wheel speeds omega * E_WSCALE (the residual mode's Bosch input)
-E_N = E_WS + 4
+# the ECU's sensor monitor (``sensor_monitor``): per wheel, 1 = the sensor is judged faulty (held
+# for the episode; its signal replaced by the axle partner's), the last reading [rad/s], and the
+# number of ECU periods it has not changed
+E_SFLAG = E_WS + 4
+E_SLAST = E_SFLAG + 4
+E_SSAME = E_SLAST + 4
+E_N = E_SSAME + 4
 
 # ---- constants C[...] -------------------------------------------------------------------------
 C_DT = 0  # control period [s]
@@ -105,7 +111,11 @@ C_OBS_PFREE = 32  # speed estimate: a wheel with less caliper pressure rolls fre
 C_SLIP_MID = 33  # "slip_target": |target| of action 0 on the log scale (0: linear scale)
 C_LAT_HUBER = 34  # lateral term quadratic up to this |e_lat|/lat_scale, linear beyond (0: always)
 C_RES_VALVE = 35  # "residual": 1 = the sum is a valve command on the valve modulator (0: a rate)
-C_N = 36
+C_MON = 36  # 1: the sensor monitor runs (``sensor_monitor``)
+C_MON_DV = 37  # monitor: a reading falling by more than this in one ECU period is a dropout [m/s]
+C_MON_NSAME = 38  # monitor: a reading unchanged over this many ECU periods is stuck ...
+C_MON_VMIN = 39  # ... while it reads faster than this [m/s]
+C_N = 40
 
 # action modes (C_MODE)
 M_VALVE = 0
@@ -178,7 +188,7 @@ def _observe_row(x, rs, e, cst, obs):
     for k in range(n_obs):
         obs[k] = 0.0
     for w in range(4):
-        obs[ob.O_OMEGA + w] = x[S_WSS + w] * ob.S_OMEGA
+        obs[ob.O_OMEGA + w] = _reading(x, e, cst, w) * ob.S_OMEGA
         obs[ob.O_ALPHA + w] = e[E_ALPHA + w] * ob.S_ALPHA
         obs[ob.O_P + w] = x[O_PCAL + w] * ob.S_P
         obs[ob.O_PREV + w] = e[E_ACT + w]
@@ -209,12 +219,46 @@ def _observe_row(x, rs, e, cst, obs):
 
 
 @njit(cache=True)
+def _reading(x, e, cst, w):
+    """Wheel ``w``'s speed reading as the ECU uses it [rad/s]: the sensor's, or, once the
+    monitor has judged it faulty, its axle partner's (both faulty: the speed estimate's)."""
+    if e[E_SFLAG + w] < 0.5:
+        return x[S_WSS + w]
+    p = w ^ 1
+    if e[E_SFLAG + p] < 0.5:
+        return x[S_WSS + p]
+    return e[E_VHAT] / max(e[E_WSCALE] * cst[C_R_NOM], 1.0e-6)
+
+
+@njit(cache=True)
+def _monitor(x, e, cst):
+    """The ECU's sensor plausibility check of one ECU period (``sensor_monitor``): a reading
+    that falls faster than a wheel can decelerate (more than ``C_MON_DV`` m/s in one period, a
+    signal loss) or that does not change at all over ``C_MON_NSAME`` periods while it reads
+    faster than ``C_MON_VMIN`` (a stuck signal) marks its sensor faulty for the episode."""
+    scale = e[E_WSCALE] * cst[C_R_NOM]
+    for w in range(4):
+        now = x[S_WSS + w]
+        last = e[E_SLAST + w]
+        if e[E_SFLAG + w] < 0.5:
+            if (last - now) * scale > cst[C_MON_DV]:
+                e[E_SFLAG + w] = 1.0
+            if now == last and now * scale > cst[C_MON_VMIN]:
+                e[E_SSAME + w] += 1.0
+                if e[E_SSAME + w] >= cst[C_MON_NSAME]:
+                    e[E_SFLAG + w] = 1.0
+            else:
+                e[E_SSAME + w] = 0.0
+        e[E_SLAST + w] = now
+
+
+@njit(cache=True)
 def _wheel_ref(x, pv, e, cst, w):
     """Vehicle (reference-point) longitudinal speed implied by wheel ``w`` [m/s]: its
     peripheral speed ``omega r_nom`` corrected by the yaw rate for the corner's lateral
     position (a corner at body y moves at ``U - r y``)."""
     y = pv[PV_CORNER + w * PV_CORNER_STRIDE + C_Y]
-    return x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM] + x[S_R] * y
+    return _reading(x, e, cst, w) * e[E_WSCALE] * cst[C_R_NOM] + x[S_R] * y
 
 
 @njit(cache=True)
@@ -226,7 +270,7 @@ def _slip_estimates(x, pv, e, cst):
         vc = v - x[S_R] * y
         if vc < 1.0:
             vc = 1.0
-        k = x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM] / vc - 1.0
+        k = _reading(x, e, cst, w) * e[E_WSCALE] * cst[C_R_NOM] / vc - 1.0
         e[E_KHAT + w] = min(2.0, max(-2.0, k))
 
 
@@ -262,6 +306,7 @@ def task_reset_row(x, rs, e, pv, qa, cst, obs):
         lpdiff_step(s, x[S_WSS + w], cst[C_DT], cst[C_FC])
         e[E_PREV + w] = 1.0
         e[E_ACT + w] = a0
+        e[E_SLAST + w] = x[S_WSS + w]
         vmax = max(vmax, x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM])
     e[E_VEST] = vmax
     # initial speed estimate: the non-driven (front) axle's mean yaw-corrected wheel speed; the
@@ -330,14 +375,17 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
     """Sensors and reward terms after the physics substeps of one ECU period (``terms`` are
     accumulated over the decision period). Returns True when the car has stopped."""
     dt = cst[C_DT]
+    if cst[C_MON] > 0.5:
+        _monitor(x, e, cst)
     # ---- sensors: filtered wheel accelerations, reference speed, fused speed estimate ----
     vmax = 0.0
     vref = -1.0e9
     vfree = -1.0e9
     for w in range(4):
         s = e[E_FILT + w * LPD_N_STATE : E_FILT + (w + 1) * LPD_N_STATE]
-        e[E_ALPHA + w] = lpdiff_step(s, x[S_WSS + w], dt, cst[C_FC])
-        vmax = max(vmax, x[S_WSS + w] * e[E_WSCALE] * cst[C_R_NOM])
+        ws = _reading(x, e, cst, w)
+        e[E_ALPHA + w] = lpdiff_step(s, ws, dt, cst[C_FC])
+        vmax = max(vmax, ws * e[E_WSCALE] * cst[C_R_NOM])
         vw = _wheel_ref(x, pv, e, cst, w)
         vref = max(vref, vw)
         if x[O_PCAL + w] < cst[C_OBS_PFREE]:

@@ -107,6 +107,14 @@ class EcuEstimator:
     obs_amax: float = 0.2
     obs_pfree: float = 2.0e5
     v_low: float = 7.0 / 3.6
+    #: the sensor monitor (``sensor_monitor``): a reading that falls by more than ``mon_dv``
+    #: [m/s] in one ECU period (2 ms: 1500 m/s^2, five times what a wheel locking under full
+    #: pressure reaches in this model) is a signal loss; one that stays bit for bit the same
+    #: over ``mon_nsame`` periods (50 ms) while it reads faster than ``mon_vmin`` [m/s] is stuck
+    #: (a tone ring at 5 m/s passes a tooth every 9 ms)
+    mon_dv: float = 3.0
+    mon_nsame: int = 25
+    mon_vmin: float = 5.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,6 +144,7 @@ class TaskParams:
     filter_cutoff: float = 15.0  # [Hz] wheel-acceleration observation (SensorParams)
     r_nominal: float = 0.334  # [m] the ECU's calibrated rolling radius (BrakingCore.r_nominal)
     radius_adaptation: bool = False  # the ECU learns its rolling radius in the lead-in
+    sensor_monitor: bool = False  # the ECU replaces an implausible wheel-speed signal
     estimator: EcuEstimator = dataclasses.field(default_factory=EcuEstimator)
 
     def __post_init__(self) -> None:
@@ -184,6 +193,10 @@ class TaskParams:
             K.C_SLIP_VREF: self.slip_gain_speed,
             K.C_SLIP_MID: 0.0 if self.slip_target_mid is None else float(self.slip_target_mid),
             K.C_RES_VALVE: 1.0 if self.residual_modulator == "valve" else 0.0,
+            K.C_MON: 1.0 if self.sensor_monitor else 0.0,
+            K.C_MON_DV: e.mon_dv,
+            K.C_MON_NSAME: float(e.mon_nsame),
+            K.C_MON_VMIN: e.mon_vmin,
         }
         if sorted(slots) != list(range(K.C_N)):  # pragma: no cover - layout guard
             raise RuntimeError("TaskParams.pack does not fill every kernel.C_* slot once")
@@ -194,8 +207,9 @@ class TaskParams:
 
 
 def _check_choices(t: TaskParams) -> None:
-    if not isinstance(t.radius_adaptation, bool):
-        raise ConfigError(f"radius_adaptation must be True or False, got {t.radius_adaptation!r}")
+    for name in ("radius_adaptation", "sensor_monitor"):
+        if not isinstance(getattr(t, name), bool):
+            raise ConfigError(f"{name} must be True or False, got {getattr(t, name)!r}")
     if t.action_mode not in ACTION_MODES:
         raise ConfigError(
             f"unknown action_mode {t.action_mode!r}; valid: {', '.join(ACTION_MODES)}"

@@ -412,6 +412,10 @@ class VehicleBatch:
         arc = np.sign(safe) * (1.0 / np.abs(safe) - np.hypot(X - cx, Y - cy))
         return np.where(curv == 0.0, line, arc)
 
+    def path_curvature(self) -> np.ndarray:
+        """The intended path's curvature per row [1/m] (0: the straight stop)."""
+        return self.RS[:, S.RS_REF_CURV].copy()
+
     def heading_error(self) -> np.ndarray:
         """psi minus the intended path's heading at the current position [rad]."""
         psi = self.X[:, S.S_PSI]

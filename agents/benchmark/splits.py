@@ -6,9 +6,12 @@ episode and its seed. Every cell is built from :data:`abs_gym.envs.PLANT_ID` (th
 plant with no task defaults), as :func:`agents.evaluate.make_eval_env` builds its envs.
 
 * ``train``: what training recipes may sample, :data:`TRAIN` (a :class:`TrainDistribution`:
-  the default tyre file and car, the three transient tyre models, friction mu in
-  [0.25, 0.85] -- the paper's snow, wet and dry and anything between --, 50-90 km/h, the
-  straight stop and the 20 deg turn, flat road, ideal sensors, no faults), and its fixed
+  the default tyre file and three more sizes of it (185/65R15, 215/60R16, 225/45R17,
+  configs/tyre/, scripts/derive_tyre_sizes.py), the default car and its laden variant
+  (configs/vehicle/bmw320i_laden.yaml, scripts/derive_vehicle_variants.py), the three
+  transient tyre models, friction mu in [0.2, 0.95] -- the paper's snow, wet and dry and
+  anything between --, 40-100 km/h, the straight stop and the 20 deg turn, flat roads and
+  ISO 8608 classes A and B, ideal and tone-ring wheel-speed sensors, no faults), and its fixed
   ``validation`` cells drawn from it (:func:`validation_cells`, seeds 2000 + i): choose a
   checkpoint or a shipped policy by these, never by the test cells.
 * ``test_in``: the paper's 18 cells (3 tyre models x dry / wet / snow x straight / turn,
@@ -59,6 +62,9 @@ TEST_OUT_SEED = 3000
 #: the default tyre and car (abs_gym's defaults): the only ones recipes may train on
 DEFAULT_TYRE_FILE = "pac2002_235_60R16.tir"
 DEFAULT_VEHICLE_FILE = "bmw320i.yaml"
+#: the other tyre files and vehicles recipes may train on (size and load variants of the defaults)
+TRAIN_TYRE_FILES = ("pac2002_185_65R15.tir", "pac2002_215_60R16.tir", "pac2002_225_45R17.tir")
+TRAIN_VEHICLE_FILES = ("bmw320i_laden.yaml",)
 #: held-out tyre files (configs/tyre/, scripts/derive_tyre_sizes.py) and vehicles
 TEST_OUT_TYRE_FILES = ("pac2002_205_60R15.tir", "pac2002_255_40R18.tir")
 TEST_OUT_VEHICLE_FILES = ("ford_escort.yaml",)
@@ -225,13 +231,13 @@ class TrainDistribution:
 
     tyre_models: tuple[str, ...] = TYRE_MODELS
     surfaces: tuple[str, ...] = SURFACES
-    mu_range: tuple[float, float] = (0.25, 0.85)
-    speed_kmh: tuple[float, float] = (50.0, 90.0)
+    mu_range: tuple[float, float] = (0.2, 0.95)
+    speed_kmh: tuple[float, float] = (40.0, 100.0)
     manoeuvres: tuple[str, ...] = MANOEUVRES
-    tyre_files: tuple[str, ...] = (DEFAULT_TYRE_FILE,)
-    vehicle_files: tuple[str, ...] = (DEFAULT_VEHICLE_FILE,)
-    roads: tuple[str, ...] = ("flat",)
-    sensors: tuple[str, ...] = ("ideal",)
+    tyre_files: tuple[str, ...] = (DEFAULT_TYRE_FILE, *TRAIN_TYRE_FILES)
+    vehicle_files: tuple[str, ...] = (DEFAULT_VEHICLE_FILE, *TRAIN_VEHICLE_FILES)
+    roads: tuple[str, ...] = ("flat", "A", "B")
+    sensors: tuple[str, ...] = ("ideal", "tone_ring")
     faults: bool = False
     kinds: tuple[str, ...] = ("paper",)
 
@@ -255,8 +261,12 @@ class TrainDistribution:
     def check_env_options(self, options: Mapping[str, Any]) -> None:
         """ConfigError naming the option if the env (constructor) options ``options`` of a
         recipe can draw an episode outside this distribution (tyre file, vehicle, surface /
-        mu, speed, manoeuvre, road, sensor, faults, suite)."""
+        mu, speed, manoeuvre, road, sensor, faults, suite). ``options["plants"]`` (a plant
+        mixture, :class:`abs_gym.envs.mixture.PlantMixtureVecEnv`): every plant is checked
+        with the common options."""
         o = dict(options)
+        for plant in o.pop("plants", None) or ():  # a mixture: each plant
+            self.check_env_options({**o, **dict(plant)})
         if _file_name(o.get("tyre"), DEFAULT_TYRE_FILE) not in self.tyre_files:
             raise ConfigError(f"train: tyre {o['tyre']!r} is not one of {self.tyre_files}")
         if _file_name(o.get("vehicle"), DEFAULT_VEHICLE_FILE) not in self.vehicle_files:
@@ -271,8 +281,10 @@ class TrainDistribution:
         kind = sensor if isinstance(sensor, str) else getattr(sensor, "kind", "?")
         if kind not in self.sensors:
             raise ConfigError(f"train: sensor {kind!r} is held out; train sensors: {self.sensors}")
-        if any(r is not None for r in parse_roads(o.get("road"))):
-            raise ConfigError(f"train: road {o.get('road')!r} is held out; train roads: flat")
+        for r in parse_roads(o.get("road")):
+            name = "flat" if r is None else r if isinstance(r, str) else "profile"
+            if name not in self.roads:
+                raise ConfigError(f"train: road {name!r} is held out; train roads: {self.roads}")
         opts = parse_options(
             o.get("tyre_model", "random"),
             o.get("surface", "random"),
