@@ -8,8 +8,8 @@ import pytest
 
 from abs_gym.envs import kernel as K
 from abs_gym.envs.core import BrakingCore
-from abs_gym.physics.state import S_WSS
 from abs_gym.errors import ConfigError
+from abs_gym.physics.state import S_WSS
 
 
 def _monitor_reference(readings, scale, dv, nsame, vmin):
