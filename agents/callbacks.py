@@ -127,6 +127,8 @@ class BoschEvalCallback(BaseCallback):
             "criterion": cfg.eval.criterion,
             "score": score,
             "cells_vs_bosch": sc["cells_vs_bosch"],
+            "lateral_vs_bosch": sc["lateral_vs_bosch"],
+            "cells_missing_goals": sc["cells_missing_goals"],
         }
         self.history.append(entry)
         with open(self.run_dir / "eval_history.jsonl", "a") as f:

@@ -100,7 +100,7 @@ class EnvConfig:
 
 
 #: ranking of the periodic evaluations (:class:`EvalConfig.criterion`)
-EVAL_CRITERIA = ("total", "worst_cell")
+EVAL_CRITERIA = ("total", "worst_cell", "goals")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,7 +117,9 @@ class EvalConfig:
     speed_kmh: tuple | None = None
     #: how the checkpoint kept in best/ is ranked: "total" = summed braking distance, learned /
     #: Bosch, over the validation cells; "worst_cell" = the largest per-cell ratio learned /
-    #: Bosch (a checkpoint that fails one cell is not kept for its mean)
+    #: Bosch (a checkpoint that fails one cell is not kept for its mean); "goals" = the number
+    #: of validation cells longer than Bosch or, in a turn, beyond 1.1 x its lateral deviation,
+    #: then "total" (agents.scores.validation_scores)
     criterion: str = "total"
     #: run the evaluations (and the final table's Bosch and oracle rows) in a second process
     #: while training goes on (:mod:`agents.background`); the same rows

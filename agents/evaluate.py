@@ -268,6 +268,12 @@ def _parser() -> argparse.ArgumentParser:
         "70 km/h; with a fixed speed every seed gives the same episode, so the spread is 0)",
     )
     ap.add_argument(
+        "--sensor",
+        default=None,
+        help="wheel-speed sensors of every episode: ideal | tone_ring (default: the env's, "
+        "ideal; R13-H suite: its runs with the ABS)",
+    )
+    ap.add_argument(
         "--trace",
         default=None,
         help="tyre_model,surface,manoeuvre of the traces plot (default: the suite's first cell)",
@@ -276,7 +282,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cli_env_kwargs(args, pol) -> dict[str, Any]:
-    """The env kwargs of the command line for policy ``pol`` (speed, action mode)."""
+    """The env kwargs of the command line for policy ``pol`` (speed, action mode, sensor)."""
     env_kwargs: dict[str, Any] = {}
     if args.speed_kmh:
         sp = [float(v) / 3.6 for v in args.speed_kmh.split(",")]
@@ -286,6 +292,11 @@ def _cli_env_kwargs(args, pol) -> dict[str, Any]:
     )
     if mode:
         env_kwargs["action_mode"] = mode
+    if args.sensor:
+        from abs_gym.params.sensors import resolve_sensor
+
+        resolve_sensor(args.sensor)  # an unknown sensor fails here, naming the valid ones
+        env_kwargs["sensor"] = args.sensor
     return env_kwargs
 
 

@@ -352,14 +352,27 @@ def seed_table(runs: Sequence[Sequence[dict]], labels: Sequence[str] | None = No
 
 
 #: the key of :func:`validation_scores` that each ``eval.criterion`` ranks by
-CRITERION_KEYS = {"total": "distance_vs_bosch", "worst_cell": "worst_cell_vs_bosch"}
+CRITERION_KEYS = {
+    "total": "distance_vs_bosch",
+    "worst_cell": "worst_cell_vs_bosch",
+    "goals": "goals_score",
+}
+#: the lateral goal of a turn cell: within this factor of the Bosch ABS's deviation ...
+LATERAL_GOAL = 1.1
+#: ... or of this deviation [m], whichever is larger (a few cm are no goal to hold; the floor of
+#: the training's lateral reference, agents.lateral_reference)
+LATERAL_GOAL_FLOOR = 0.25
 
 
 def validation_scores(rows: list[dict], bosch: list[dict]) -> dict:
     """Learned vs Bosch on the same validation cells (``summarise`` rows, matched by tyre model
     x surface x manoeuvre): ``distance_vs_bosch`` = summed braking distance learned / Bosch,
     ``worst_cell_vs_bosch`` = the largest per-cell ratio, ``cells_vs_bosch`` = every cell's
-    ratio (key ``tyre/surface/manoeuvre``)."""
+    ratio (key ``tyre/surface/manoeuvre``), ``lateral_vs_bosch`` = each turn cell's max lateral
+    deviation over Bosch's (at least :data:`LATERAL_GOAL_FLOOR`), ``cells_missing_goals`` =
+    the cells longer than Bosch plus the turn cells beyond :data:`LATERAL_GOAL` x its deviation,
+    ``goals_score`` = that count + ``distance_vs_bosch`` (criterion ``"goals"``: a checkpoint
+    that meets both goals in more cells ranks first, the shorter one among equals)."""
 
     def key(r):
         return f"{r['tyre_model']}/{r['surface']}/{r['manoeuvre']}"
@@ -371,10 +384,21 @@ def validation_scores(rows: list[dict], bosch: list[dict]) -> dict:
             f"validation cells of the policy and Bosch differ: {sorted(set(ref) ^ set(got))}"
         )
     cells = {k: got[k] / ref[k] for k in ref}
+    lat_ref = {key(r): r["max_lateral_deviation_m"] for r in bosch if r["manoeuvre"] == "turn"}
+    lat = {
+        key(r): r["max_lateral_deviation_m"] / max(lat_ref[key(r)], LATERAL_GOAL_FLOOR)
+        for r in rows
+        if key(r) in lat_ref
+    }
+    missed = sum(v > 1.0 for v in cells.values()) + sum(v > LATERAL_GOAL for v in lat.values())
+    total = sum(got.values()) / sum(ref.values())
     return {
-        "distance_vs_bosch": sum(got.values()) / sum(ref.values()),
+        "distance_vs_bosch": total,
         "worst_cell_vs_bosch": max(cells.values()),
         "cells_vs_bosch": cells,
+        "lateral_vs_bosch": lat,
+        "cells_missing_goals": int(missed),
+        "goals_score": missed + total,
     }
 
 

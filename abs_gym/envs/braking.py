@@ -184,6 +184,13 @@ class AbsBrakingEnv(gym.Env):
       its reading;
     * ``radius_adaptation``: the ECU learns its rolling radius in the free-rolling lead-in of
       each episode (default False; docs/sensors.md, "ECU calibration");
+    * ``sensor_monitor``: the ECU's plausibility check of the wheel-speed signals (default
+      False): a reading that falls faster than a wheel can decelerate (a signal loss) or stays
+      bit for bit the same over 50 ms above 5 m/s (stuck) is rejected for the episode and the
+      axle partner's reading used in its place, in every signal above (indices 0-7, 17, 22-26)
+      and the inner loops; ``info["sensors_rejected"]`` names the wheels at the episode's end.
+      Healthy sensors are never rejected (the same episodes bit for bit; tested). The Bosch
+      ABS (its own ECU) does not use it. docs/sensors.md, "Sensor monitor";
     * ``faults``: faults of every episode (:class:`~abs_gym.params.sensors.FaultSpec`s or
       mappings: sensor dropout / stuck, inlet / outlet valve stuck, weak return pump; onsets
       after the brake application); docs/sensors.md;
@@ -230,7 +237,7 @@ class AbsBrakingEnv(gym.Env):
       tyre), ``radius_adaptation``. The residual mode sends its command to the valve
       modulator (``residual_modulator="valve"``: a = 0 is the Bosch ABS bit for bit; before,
       and with ``"rate"``, the sum went to the pressure-rate modulator: up to 7 % from the
-      baseline); every other mode unchanged.
+      baseline); every other mode unchanged. ``sensor_monitor`` (off by default).
     * v0: initial release; still registered (``abs_gym/AbsBraking-v0`` etc.) with the first
       release's plant as kwargs (``abs_gym.envs.PLANT_V0``).
     """

@@ -63,6 +63,7 @@ import yaml
 
 from abs_gym.errors import ConfigError
 from agents.benchmark import score as S
+from agents.benchmark.goals import goals_markdown
 from agents.benchmark.splits import BenchCell, parse_splits, split_cells
 
 BUILTINS = ("bosch", "no_abs", "ideal_slip")
@@ -381,6 +382,7 @@ def markdown(rows: list[dict], splits: list[str], stats, stats_note: str, comman
                 lines.append("")
         else:
             lines += [f"Statistics skipped: {stats_note}", ""]
+        lines += goals_markdown(rows, split)
         groups = list(dict.fromkeys(r["policy"] for r in srows))
         cells = list(dict.fromkeys(r["cell"] for r in srows))
         lines += [

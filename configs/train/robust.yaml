@@ -49,8 +49,9 @@ env:
     slip_target_mid: 0.1    # log-scale target slip: a = -1, 0, 1 -> 0.04, 0.1, 0.25
     reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock, as default.yaml
 eval:
-  freq: 50000
-  episodes: 1
+  freq: 25000
+  criterion: goals         # keep the checkpoint that meets distance and lateral goals in most
+  episodes: 3              # validation cells (then the shortest): agents.scores; 3 speeds each
   seed: 10000
   surfaces: [dry, wet, snow]
   manoeuvres: [straight, turn]
