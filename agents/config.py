@@ -172,7 +172,7 @@ class LearnerConfig:
         if self.lateral_excess > 0 and self.lateral_reference is None:
             raise ConfigError(
                 "learner.lateral_excess needs learner.lateral_reference "
-                "(python -m agents.lateral_reference prints one)"
+                "(python -m agents.benchmark.lateral prints one)"
             )
         if self.lateral_reference is not None:
             self.reference()  # checked now: a bad table fails at load time

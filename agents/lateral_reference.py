@@ -11,27 +11,20 @@ and initial speed (the default car and tyre, contact-mass model, 20 deg turn), i
 log-linearly; ``agents.learner_env.LearnerVecEnv`` penalises only the excess of the learned
 controller's deviation over a fraction of it (``learner.lateral_excess``).
 
-Regenerate the table of a config: ``python -m agents.lateral_reference`` (prints the YAML
+Regenerate the table of a config: ``python -m agents.benchmark.lateral`` (prints the YAML
 block; about 15 s).
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from abs_gym.errors import ConfigError
-
-#: the grid of ``python -m agents.lateral_reference``
-DEFAULT_MU = (0.2, 0.3, 0.45, 0.6, 0.8, 0.95)
-DEFAULT_KMH = (40.0, 55.0, 70.0, 90.0)
-#: the reset seed of the reference episodes
-SEED = 5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,43 +94,3 @@ class LateralReference:
             "m": [list(r) for r in self.m],
             "floor": self.floor,
         }
-
-
-def bosch_deviation(mu: float, kmh: float, tyre_model: str = "contact_mass") -> float:
-    """The Bosch ABS's max lateral deviation [m] in the 20 deg turn on the default plant."""
-    from abs_gym.params.surface import Surface
-    from agents.benchmark.splits import BenchCell
-    from agents.evaluate import resolve_policy
-
-    opts = {"tyre_model": tyre_model, "surface": Surface.custom(mu), "manoeuvre": "turn",
-            "speed": kmh / 3.6}  # fmt: skip
-    row = BenchCell("train", f"mu {mu:g}/{kmh:g} km/h", "paper", opts, seed=SEED).run(
-        resolve_policy("bosch")
-    )
-    return float(row["max_lateral_deviation_m"])
-
-
-def measure(
-    mu: Sequence[float] = DEFAULT_MU, kmh: Sequence[float] = DEFAULT_KMH
-) -> LateralReference:
-    """The table, measured: one Bosch episode per grid point."""
-    m = tuple(tuple(round(bosch_deviation(a, v), 4) for v in kmh) for a in mu)
-    return LateralReference(tuple(mu), tuple(kmh), m)
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="print the lateral reference table as YAML")
-    ap.parse_args(argv)
-    ref = measure()
-    print("lateral_reference:   # python -m agents.lateral_reference")
-    print(f"  mu: {list(ref.mu)}")
-    print(f"  kmh: {list(ref.kmh)}")
-    print("  m:")
-    for row in ref.m:
-        print(f"    - {list(row)}")
-    print(f"  floor: {ref.floor}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -99,8 +99,8 @@ def test_lateral_reference_interpolates_the_table():
 @pytest.mark.slow
 def test_lateral_reference_is_the_bosch_abs_deviation():
     """One grid point of the table in configs/train/robust.yaml, re-measured."""
+    from agents.benchmark.lateral import bosch_deviation
     from agents.config import load_train_config
-    from agents.lateral_reference import bosch_deviation
 
     cfg = load_train_config("configs/train/robust.yaml")
     ref = cfg.learner.reference()

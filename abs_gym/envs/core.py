@@ -44,6 +44,7 @@ from abs_gym.params.sensors import (
 )
 from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
+from abs_gym.physics.peak_slip import peak_slip
 from abs_gym.sim.batch import PARALLEL_MIN_ROWS, VehicleBatch
 from abs_gym.sim.controllers import BoschAbs
 from abs_gym.sim.r13h import env_episodes
@@ -597,7 +598,7 @@ class BrakingCore:
             p = self.batch.sim.p
             out = np.array(
                 [
-                    K.peak_slip(p, float(fz[w]), float(rs[S.RS_MUX + w]), float(rs[S.RS_MUY + w]))
+                    peak_slip(p, float(fz[w]), float(rs[S.RS_MUX + w]), float(rs[S.RS_MUY + w]))
                     for w in range(4)
                 ]
             )

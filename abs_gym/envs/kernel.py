@@ -18,7 +18,6 @@ from abs_gym.physics.abs_bosch import ABS_N_STATE, LPD_N_STATE, bosch_reset, bos
 from abs_gym.physics.body import C_Y, PV_CORNER, PV_CORNER_STRIDE
 from abs_gym.physics.integrate import step_row
 from abs_gym.physics.jit import entry, njit
-from abs_gym.physics.magic_formula import mf_forces
 from abs_gym.physics.state import (
     O_AX,
     O_AY,
@@ -41,6 +40,7 @@ from abs_gym.physics.state import (
     S_X,
     S_Y,
 )
+from abs_gym.units import G
 
 # ---- per-row task bookkeeping E[n, E_N] ---------------------------------------------------
 E_FILT = 0  # 4 x LPD_N_STATE wheel-acceleration filters
@@ -66,9 +66,7 @@ E_BOSCH = E_PHI + 1  # ABS_N_STATE: the Bosch controller of the "residual" mode
 # task_reset_row, from the lead-in)
 E_WSCALE = E_BOSCH + ABS_N_STATE
 E_WS = E_WSCALE + 1  # 4 corrected wheel speeds omega * E_WSCALE (the residual mode's Bosch input)
-# the ECU's sensor monitor (``sensor_monitor``): per wheel, 1 = the sensor is judged faulty (held
-# for the episode; its signal replaced by the axle partner's), the last reading [rad/s], and the
-# number of ECU periods it has not changed
+# sensor monitor (``sensor_monitor``), per wheel: 1 = sensor rejected, last reading, periods unchanged
 E_SFLAG = E_WS + 4
 E_SLAST = E_SFLAG + 4
 E_SSAME = E_SLAST + 4
@@ -113,8 +111,8 @@ C_LAT_HUBER = 34  # lateral term quadratic up to this |e_lat|/lat_scale, linear 
 C_RES_VALVE = 35  # "residual": 1 = the sum is a valve command on the valve modulator (0: a rate)
 C_MON = 36  # 1: the sensor monitor runs (``sensor_monitor``)
 C_MON_DV = 37  # monitor: a reading falling by more than this in one ECU period is a dropout [m/s]
-C_MON_NSAME = 38  # monitor: a reading unchanged over this many ECU periods is stuck ...
-C_MON_VMIN = 39  # ... while it reads faster than this [m/s]
+C_MON_NSAME = 38  # monitor: unchanged over this many ECU periods above C_MON_VMIN [m/s]: stuck
+C_MON_VMIN = 39
 C_N = 40
 
 # action modes (C_MODE)
@@ -133,7 +131,6 @@ T_SWITCH = 4
 T_SHAPE = 5
 N_TERMS = 6
 TERM_NAMES = ("distance", "lock", "lateral", "yaw", "switch", "shaping")
-G = 9.81
 
 
 @njit(cache=True)
@@ -220,8 +217,7 @@ def _observe_row(x, rs, e, cst, obs):
 
 @njit(cache=True)
 def _reading(x, e, cst, w):
-    """Wheel ``w``'s speed reading as the ECU uses it [rad/s]: the sensor's, or, once the
-    monitor has judged it faulty, its axle partner's (both faulty: the speed estimate's)."""
+    """Wheel ``w``'s reading for the ECU [rad/s]: its axle partner's once the monitor rejected it."""
     if e[E_SFLAG + w] < 0.5:
         return x[S_WSS + w]
     p = w ^ 1
@@ -232,10 +228,9 @@ def _reading(x, e, cst, w):
 
 @njit(cache=True)
 def _monitor(x, e, cst):
-    """The ECU's sensor plausibility check of one ECU period (``sensor_monitor``): a reading
-    that falls faster than a wheel can decelerate (more than ``C_MON_DV`` m/s in one period, a
-    signal loss) or that does not change at all over ``C_MON_NSAME`` periods while it reads
-    faster than ``C_MON_VMIN`` (a stuck signal) marks its sensor faulty for the episode."""
+    """The ECU's sensor check of one period (``sensor_monitor``): a reading falling by more than
+    ``C_MON_DV`` m/s in one period (a signal loss) or unchanged over ``C_MON_NSAME`` periods above
+    ``C_MON_VMIN`` m/s (stuck) rejects its sensor for the episode."""
     scale = e[E_WSCALE] * cst[C_R_NOM]
     for w in range(4):
         now = x[S_WSS + w]
@@ -430,30 +425,6 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
         e[E_PREV + w] = cmd[w]
     terms[T_SWITCH] += -cst[C_W_SWITCH] * sw / (2.0 * 4.0)
     return speed < cst[C_V_STOP]
-
-
-@entry(cache=True)
-def peak_slip(p, fz, mu_x, mu_y):
-    """Longitudinal slip (negative) of the largest braking force of the steady-state Magic
-    Formula at load ``fz`` (pure slip), found on a 0.001 grid over [-0.6, 0] and refined
-    parabolically. Used by the privileged ideal-slip oracle."""
-    best_k = -0.1
-    best_f = 0.0
-    n = 600
-    for j in range(1, n + 1):
-        k = -0.6 * j / n
-        fx, _, _ = mf_forces(p, fz, k, 0.0, 0.0, mu_x, mu_y)
-        if fx < best_f:
-            best_f = fx
-            best_k = k
-    h = 0.001
-    f0, _, _ = mf_forces(p, fz, best_k - h, 0.0, 0.0, mu_x, mu_y)
-    f1 = best_f
-    f2, _, _ = mf_forces(p, fz, best_k + h, 0.0, 0.0, mu_x, mu_y)
-    den = f0 - 2.0 * f1 + f2
-    if den > 0.0:
-        best_k = best_k + 0.5 * h * (f0 - f2) / den
-    return best_k
 
 
 # ---- fused physics + task step -------------------------------------------------------------

@@ -64,7 +64,7 @@ learner:
   reward_shaping: 0.0       # (the older learner-side shaping; the env shapes now)
   lateral_excess: 1.0       # [1/s] training-only penalty on the turn's lateral deviation beyond
   lateral_hinge: 0.9        # 0.9 x the Bosch ABS's at the episode's mu and speed:
-  lateral_reference:       # the Bosch ABS's max deviation [m] in the turn (agents.lateral_reference)
+  lateral_reference:       # the Bosch ABS's max deviation [m] in the turn (agents.benchmark.lateral)
     mu: [0.2, 0.3, 0.45, 0.6, 0.8, 0.95]
     kmh: [40.0, 55.0, 70.0, 90.0]
     m:
