@@ -50,31 +50,17 @@ env:
     reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock, as default.yaml
 eval:
   freq: 25000
-  criterion: goals         # keep the checkpoint that meets distance and lateral goals in most
-  episodes: 3              # validation cells (then the shortest): agents.scores; 3 speeds each
+  episodes: 3              # per cell (criterion "total": the summed distance / Bosch)
   seed: 10000
   surfaces: [dry, wet, snow]
   manoeuvres: [straight, turn]
-  speed_kmh: [55, 85]      # validation episodes, not the 70 km/h test episodes
+  speed_kmh: [60, 80]      # validation episodes (3 speeds a cell), not the 70 km/h test ones
   background: true         # evaluations in a second process beside the training (same rows)
 learner:
   slip_features: false      # the env's observation already has the ECU slip estimates
   speed_observer: false     # ... and the ECU speed estimate
   action: rate              # identity: the network's output is the env's action
   reward_shaping: 0.0       # (the older learner-side shaping; the env shapes now)
-  lateral_excess: 1.0       # [1/s] training-only penalty on the turn's lateral deviation beyond
-  lateral_hinge: 0.9        # 0.9 x the Bosch ABS's at the episode's mu and speed:
-  lateral_reference:       # the Bosch ABS's max deviation [m] in the turn (agents.lateral_reference)
-    mu: [0.2, 0.3, 0.45, 0.6, 0.8, 0.95]
-    kmh: [40.0, 55.0, 70.0, 90.0]
-    m:
-      - [0.4287, 2.6965, 11.2088, 39.3419]
-      - [0.1288, 0.6749, 2.6317, 12.8049]
-      - [0.0699, 0.5555, 2.3904, 4.0008]
-      - [0.0173, 0.2786, 1.1401, 4.9063]
-      - [0.043, 0.0652, 0.4368, 2.0732]
-      - [0.0534, 0.029, 0.1944, 1.0747]
-    floor: 0.25
 pretrain:
   method: none
 hyperparams:
