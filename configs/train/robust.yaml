@@ -11,11 +11,12 @@
 # * the ECU calibrated to its tyre (the package's default) and adapting its rolling radius in
 #   each episode's free-rolling lead-in (radius_adaptation: production ECUs' tyre tolerance
 #   compensation; docs/sensors.md, "ECU calibration");
-# * a small lateral-deviation term, quadratic up to 1 m and linear beyond (lat_huber), so that
-#   the turn holds its line on every seed (default.yaml has none: lateral deviation up to
-#   1.29 x Bosch's in the turns on some seeds, docs/benchmark.md "Leaderboard").
-# The kept checkpoint is chosen on validation episodes (eval: 55-85 km/h, seed 10000), never on
-# the test cells. Results per training seed: docs/robust.md.
+# * no lateral term (as default.yaml). The training-only lateral-excess term
+#   (learner.lateral_excess, a hinge on the deviation beyond 0.9 x the Bosch ABS's, table:
+#   python -m agents.benchmark.lateral) held the turn's line on seed 0 but made seeds 1 and 2
+#   collapse in the snow turn (docs/robust.md, "What was tried").
+# The kept checkpoint is chosen on validation episodes (eval: 3 a cell at 60-80 km/h, seed
+# 10000), never on the test cells. Results per training seed: docs/robust.md.
 algo: ppo
 total_timesteps: 400000     # decisions (10 ms each), summed over the envs
 n_envs: 64                  # 8 per plant
@@ -50,31 +51,17 @@ env:
     reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock, as default.yaml
 eval:
   freq: 25000
-  criterion: goals         # keep the checkpoint that meets distance and lateral goals in most
-  episodes: 3              # validation cells (then the shortest): agents.scores; 3 speeds each
+  episodes: 3              # per cell (criterion "total": the summed distance / Bosch)
   seed: 10000
   surfaces: [dry, wet, snow]
   manoeuvres: [straight, turn]
-  speed_kmh: [55, 85]      # validation episodes, not the 70 km/h test episodes
+  speed_kmh: [60, 80]      # validation episodes (3 speeds a cell), not the 70 km/h test ones
   background: true         # evaluations in a second process beside the training (same rows)
 learner:
   slip_features: false      # the env's observation already has the ECU slip estimates
   speed_observer: false     # ... and the ECU speed estimate
   action: rate              # identity: the network's output is the env's action
   reward_shaping: 0.0       # (the older learner-side shaping; the env shapes now)
-  lateral_excess: 1.0       # [1/s] training-only penalty on the turn's lateral deviation beyond
-  lateral_hinge: 0.9        # 0.9 x the Bosch ABS's at the episode's mu and speed:
-  lateral_reference:       # the Bosch ABS's max deviation [m] in the turn (agents.benchmark.lateral)
-    mu: [0.2, 0.3, 0.45, 0.6, 0.8, 0.95]
-    kmh: [40.0, 55.0, 70.0, 90.0]
-    m:
-      - [0.4287, 2.6965, 11.2088, 39.3419]
-      - [0.1288, 0.6749, 2.6317, 12.8049]
-      - [0.0699, 0.5555, 2.3904, 4.0008]
-      - [0.0173, 0.2786, 1.1401, 4.9063]
-      - [0.043, 0.0652, 0.4368, 2.0732]
-      - [0.0534, 0.029, 0.1944, 1.0747]
-    floor: 0.25
 pretrain:
   method: none
 hyperparams:
