@@ -162,7 +162,8 @@ class LearnerConfig:
     #: with ref the Bosch ABS's deviation at the episode's mu and speed (lateral_reference)
     lateral_excess: float = 0.0
     lateral_hinge: float = 0.9
-    lateral_reference: Mapping | None = None  # agents.lateral_reference.LateralReference fields
+    #: "bosch" (agents.lateral_reference.BOSCH_TURN) or a mapping of LateralReference's fields
+    lateral_reference: Any = None
 
     def __post_init__(self):
         if not (isinstance(self.lateral_excess, (int, float)) and self.lateral_excess >= 0):
@@ -171,8 +172,8 @@ class LearnerConfig:
             raise ConfigError(f"learner.lateral_hinge must be > 0, got {self.lateral_hinge!r}")
         if self.lateral_excess > 0 and self.lateral_reference is None:
             raise ConfigError(
-                "learner.lateral_excess needs learner.lateral_reference "
-                "(python -m agents.benchmark.lateral prints one)"
+                "learner.lateral_excess needs learner.lateral_reference ('bosch': the "
+                "shipped table; python -m agents.benchmark.lateral measures one)"
             )
         if self.lateral_reference is not None:
             self.reference()  # checked now: a bad table fails at load time
@@ -185,9 +186,9 @@ class LearnerConfig:
         """The :class:`~agents.lateral_reference.LateralReference` (None without one)."""
         if self.lateral_reference is None:
             return None
-        from agents.lateral_reference import LateralReference
+        from agents.lateral_reference import resolve_reference
 
-        return LateralReference.from_mapping(self.lateral_reference)
+        return resolve_reference(self.lateral_reference)
 
     @property
     def io(self) -> PolicyIO:

@@ -94,3 +94,33 @@ class LateralReference:
             "m": [list(r) for r in self.m],
             "floor": self.floor,
         }
+
+
+#: the Bosch ABS's max lateral deviation [m] in the 20 deg turn, default car and tyre, contact
+#: mass, reset seed 5: ``python -m agents.benchmark.lateral`` (``learner.lateral_reference:
+#: bosch`` in a training config)
+BOSCH_TURN = LateralReference(
+    mu=(0.2, 0.3, 0.45, 0.6, 0.8, 0.95),
+    kmh=(40.0, 55.0, 70.0, 90.0),
+    m=(
+        (0.4287, 2.6965, 11.2088, 39.3419),
+        (0.1288, 0.6749, 2.6317, 12.8049),
+        (0.0699, 0.5555, 2.3904, 4.0008),
+        (0.0173, 0.2786, 1.1401, 4.9063),
+        (0.043, 0.0652, 0.4368, 2.0732),
+        (0.0534, 0.029, 0.1944, 1.0747),
+    ),
+)
+
+
+def resolve_reference(value) -> LateralReference:
+    """``"bosch"`` (:data:`BOSCH_TURN`), a mapping of the fields, or a LateralReference."""
+    if isinstance(value, LateralReference):
+        return value
+    if value == "bosch":
+        return BOSCH_TURN
+    if isinstance(value, Mapping):
+        return LateralReference.from_mapping(value)
+    raise ConfigError(
+        f"lateral_reference must be 'bosch' or a mapping of mu, kmh, m, floor; got {value!r}"
+    )

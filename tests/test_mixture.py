@@ -98,14 +98,24 @@ def test_lateral_reference_interpolates_the_table():
 
 @pytest.mark.slow
 def test_lateral_reference_is_the_bosch_abs_deviation():
-    """One grid point of the table in configs/train/robust.yaml, re-measured."""
+    """One grid point of the shipped table (agents.lateral_reference.BOSCH_TURN), re-measured."""
     from agents.benchmark.lateral import bosch_deviation
-    from agents.config import load_train_config
+    from agents.lateral_reference import BOSCH_TURN
 
-    cfg = load_train_config("configs/train/robust.yaml")
-    ref = cfg.learner.reference()
     i, j = 3, 2  # mu 0.6, 70 km/h
-    assert bosch_deviation(ref.mu[i], ref.kmh[j]) == pytest.approx(ref.m[i][j], abs=1e-4)
+    got = bosch_deviation(BOSCH_TURN.mu[i], BOSCH_TURN.kmh[j])
+    assert got == pytest.approx(BOSCH_TURN.m[i][j], abs=1e-4)
+
+
+def test_lateral_excess_config():
+    from agents.config import LearnerConfig
+    from agents.lateral_reference import BOSCH_TURN
+
+    assert LearnerConfig(lateral_excess=1.0, lateral_reference="bosch").reference() is BOSCH_TURN
+    with pytest.raises(ConfigError, match="needs learner.lateral_reference"):
+        LearnerConfig(lateral_excess=1.0)
+    with pytest.raises(ConfigError, match="lateral_reference must be"):
+        LearnerConfig(lateral_excess=1.0, lateral_reference="boshc")
 
 
 def test_robust_config_samples_only_the_train_split():

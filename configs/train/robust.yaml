@@ -11,9 +11,11 @@
 # * the ECU calibrated to its tyre (the package's default) and adapting its rolling radius in
 #   each episode's free-rolling lead-in (radius_adaptation: production ECUs' tyre tolerance
 #   compensation; docs/sensors.md, "ECU calibration");
+# * the ECU's sensor monitor (sensor_monitor: a lost or stuck wheel-speed signal replaced by
+#   the axle partner's; docs/sensors.md);
 # * no lateral term (as default.yaml). The training-only lateral-excess term
-#   (learner.lateral_excess, a hinge on the deviation beyond 0.9 x the Bosch ABS's, table:
-#   python -m agents.benchmark.lateral) held the turn's line on seed 0 but made seeds 1 and 2
+#   (learner.lateral_excess: 1.0, lateral_reference: bosch, a hinge on the deviation beyond
+#   0.9 x the Bosch ABS's) held the turn's line on seed 0 but made seeds 1 and 2
 #   collapse in the snow turn (docs/robust.md, "What was tried").
 # The kept checkpoint is chosen on validation episodes (eval: 3 a cell at 60-80 km/h, seed
 # 10000), never on the test cells. Results per training seed: docs/robust.md.
