@@ -38,7 +38,7 @@ class AbsBrakingEnv(gym.Env):
     | ``"pressure_rate"`` (alias ``"continuous"``) | -1 full release .. +1 full apply | hold the pressure | commanded caliper pressure rate as a fraction of the orifice limit (a proportional valve, lag ``tau_continuous``) |
     | ``"pressure_target"`` | target ``p* = p_max (a + 1)/2``, ``p_max = pressure_target_max_bar`` (160 bar) | ``p* = 80 bar`` | the modulator tracks ``p*`` on the measured caliper pressure: rate command ``clip((p* - p)/4 bar, -1, 1)``; never above the master pressure |
     | ``"slip_target"`` | target slip ``k* = -slip_target_max (a + 1)/2`` (linear, 0 .. -0.25); with ``slip_target_mid=m``: ``k* = -m (slip_target_max/m)^a`` (log scale) | ``k* = -0.125`` (log: ``-m``) | an inner wheel-slip loop drives each wheel to ``k*``: rate command ``clip(slip_gain min(1, v_hat/slip_gain_speed) (k - k*), -1, 1)`` (gain 10 per unit slip, falling below 20 m/s because the slip dynamics speed up as 1/v), full apply below 7 km/h; ``k`` is the ECU's slip estimate (``slip_source="estimate"``, default) or the true slip (``"true"``, idealised studies) |
-    | ``"residual"`` | correction: valve command ``round(c_Bosch + residual_scale a)`` in -1/0/+1 (``residual_modulator="valve"``, default), or pressure rate ``clip(c_Bosch + residual_scale a, -1, 1)`` (``"rate"``) | the Bosch ABS, bit for bit (``"valve"``) | the paper's 8-phase ABS (its own speed estimate, abs_bosch.py) runs in the kernel every ECU period; ``"valve"``: the sum, rounded (ties away from 0), drives the valve modulator as the Bosch baseline does, so a = 0 is the baseline's trajectory bit for bit and a correction of 0.5 or more moves the valve state by one step; ``"rate"`` (the mode before issue 26): the sum as a pressure rate without solenoid delays, a = 0 up to 7 % from the baseline |
+    | ``"residual"`` | correction: valve command ``round(c_Bosch + residual_scale a)`` in -1/0/+1 (``residual_modulator="valve"``, default), or pressure rate ``clip(c_Bosch + residual_scale a, -1, 1)`` (``"rate"``) | the Bosch ABS, bit for bit (``"valve"``) | the paper's 8-phase ABS (its own speed estimate, abs_bosch.py) runs in the kernel every ECU period; ``"valve"``: the sum, rounded (ties away from 0), drives the valve modulator as the Bosch baseline does, so a = 0 is the baseline's trajectory bit for bit and a correction of 0.5 or more moves the valve state by one step; ``"rate"`` (the mode before the ECU calibration work): the sum as a pressure rate without solenoid delays, a = 0 up to 7 % from the baseline |
 
     ``channels=4``: FL, FR, RL, RR; ``channels=3``: FL, FR and one rear channel driving both rear
     wheels (select-low hardware). The driver demands full braking (120 bar); no mode brakes
@@ -206,40 +206,9 @@ class AbsBrakingEnv(gym.Env):
     from ``self.np_random`` (``reset(seed=...)``).
 
     ## Version History
-    * v3: the main id's defaults are the learnable task (``abs_gym.envs.TASK_V3``, above);
-      the plant is v2's, and with every option given v3 is v2. ``shaping_gamma=1`` on purpose:
-      the shaping's terms of a stop sum to its weight, and per decision distance term + shaping
-      is a local signal; with the learner's 0.99 (the invariant form) default PPO did not learn
-      the snow cells (docs/training.md). The valve and pressure modes are the harder tasks.
-    * v2 (2026-12-24): the contact mass's carcass damping is 0.0045 s x the carcass stiffness
-      (TMeasy's xi = 0.5 estimate, configs/tyre/transient.yaml) instead of 0.002 s; the string
-      models are unchanged. Same kwargs as v1; ``abs_gym/AbsBraking-v1`` etc. stay registered
-      with ``abs_gym.envs.PLANT_V1``. ``reward_weights`` accepts ``lat_huber``.
-    * v1, issue 12 (new options, defaults unchanged: the flat uniform road is bit for bit the
-      same plant): ``surface`` accepts friction maps, ``road`` ISO 8608 profiles, ``manoeuvre``
-      the UN R13-H test runs; ``info["road"]``.
-    * v1: the "one plant" defaults (docs/paper.md, "The plant"): friction scaling ``"curve"``,
-      the recalibrated Bosch ABS (fastest-wheel speed estimate, no slip guard in its phase-4 hold),
-      the modified string's sigma* at the kinematic slip, a 20 deg turn. Same kwargs as v0.
-      Also new in this release (for the v1 and the v0 ids alike): the action modes
-      ``"pressure_target"``, ``"slip_target"``, ``"residual"`` (``"continuous"`` is now an alias
-      of ``"pressure_rate"``), ``decision_period``, the shaping term (off by default), and the
-      ECU speed / slip estimate in the observation (indices 22-26; the privileged entries moved
-      from 22-29 to 27-34). For the same kwargs the old modes' dynamics and rewards are
-      unchanged apart from the plant (the reward has a sixth term, 0 unless ``shaping`` is set).
-    * Since v1 (no change of the defaults' dynamics): ``sensor`` and ``faults``.
-    * Since v2 (no change of the dynamics of any healthy run): the health bounds relative to the
-      road (a tyre on its rim or 1 m off the road, a suspension through its stop end the
-      episode; a hilly road no longer does), the validity limits of rough roads, a
-      ``Scenario`` as ``manoeuvre``; the batched envs re-draw a row whose reset fails.
-      Issue 26 (every result with the default tyre unchanged bit for bit): the ECU's rolling
-      radius is calibrated for a ``tyre`` other than the default (before: 0.334 m whatever the
-      tyre), ``radius_adaptation``. The residual mode sends its command to the valve
-      modulator (``residual_modulator="valve"``: a = 0 is the Bosch ABS bit for bit; before,
-      and with ``"rate"``, the sum went to the pressure-rate modulator: up to 7 % from the
-      baseline); every other mode unchanged. ``sensor_monitor`` (off by default).
-    * v0: initial release; still registered (``abs_gym/AbsBraking-v0`` etc.) with the first
-      release's plant as kwargs (``abs_gym.envs.PLANT_V0``).
+    One place: CHANGELOG.md, "Env ids: versions" (v0-v3 and what changed since, with no change of
+    the dynamics of any healthy run: the ECU calibration, ``radius_adaptation``,
+    ``sensor_monitor``, the residual mode's valve modulator).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
