@@ -295,3 +295,19 @@ def test_a_stop_shorter_than_the_ceiling_but_wider_than_its_bound_is_listed_apar
     assert narrow["beats_ceiling"] and not narrow["shorter_but_wider"]
     longer = _row("p", run, cell, dict(ep, braking_distance_m=85.0), 81.0, 93.0, lat_bound=5.1)
     assert not longer["beats_ceiling"] and not longer["shorter_but_wider"]
+
+
+def test_a_ray_sweep_folder_is_one_run_per_trial(tmp_path):
+    """Tune keeps copies of a trial's run folder in checkpoint_NNNNNN/: they are not runs."""
+    from agents.benchmark.run import parse_policy
+
+    for trial in ("t0_seed0", "t1_seed1"):
+        for where in ("run/best", "checkpoint_000003/best", "checkpoint_000004/run/best"):
+            d = tmp_path / trial / where
+            d.mkdir(parents=True)
+            (d / "model.zip").write_bytes(b"")
+    g = parse_policy(f"robust={tmp_path}", checkpoint="best")
+    assert [Path(r.spec).relative_to(tmp_path).as_posix() for r in g.runs] == [
+        "t0_seed0/run/best",
+        "t1_seed1/run/best",
+    ]

@@ -52,6 +52,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import shlex
 import sys
 import time
@@ -117,6 +118,9 @@ def _training_seed(model: Path):
     return None
 
 
+_RAY_CHECKPOINT = re.compile(r"checkpoint_\d+")
+
+
 def _runs_of(path: Path, checkpoint: str) -> list[Run]:
     if not path.exists():
         raise ConfigError(
@@ -125,7 +129,12 @@ def _runs_of(path: Path, checkpoint: str) -> list[Run]:
         )
     if _is_model(path):
         return [Run(str(path), _training_seed(path), str(path))]
-    found = sorted(p.parent for p in path.glob(f"**/{checkpoint}/model.zip"))
+    found = sorted(
+        p.parent
+        for p in path.glob(f"**/{checkpoint}/model.zip")
+        # a Ray Tune trial also keeps copies of its run folder in checkpoint_NNNNNN/: one run
+        if not any(_RAY_CHECKPOINT.fullmatch(part) for part in p.relative_to(path).parts)
+    )
     if not found:
         raise ConfigError(
             f"no policy in {str(path)!r}: no model.zip there and no run folder below it with "
