@@ -242,11 +242,8 @@ def test_save_png_writes_a_palette_png(tmp_path):
 _ISSUE = re.compile(r"\bissues?[ -]#?\d+", re.I)
 #: files still to be worded without tracker numbers: path -> why they are not yet
 ISSUE_REFS_LEFT = {
-    "abs_gym/envs/braking.py": "its Version History moves to the CHANGELOG with the lead's work",
-    "abs_gym/envs/core.py": "changed by the parallel training-recipe work now",
     "abs_gym/physics/mf_lanes.py": "changed by the parallel tyre-kernel work now",
     "abs_gym/physics/tyre_lanes.py": "changed by the parallel tyre-kernel work now",
-    "agents/benchmark/score.py": "changed by the parallel training-recipe work now",
 }
 
 

@@ -183,8 +183,8 @@ def _bosch_params(abs_params):
 def ecu_radius(sensor: SensorParams, tyre, vehicle) -> float:
     """[m] the env ECU's calibrated rolling radius: ``sensor.r_nominal`` if set, else derived
     from the tyre (:func:`abs_gym.sim.calibration.ecu_rolling_radius`; 0.334 m for the default
-    tyre). The Bosch ABS configuration's ``r_nominal`` does not set it (issue 13: the env's
-    ECU is described by its SensorParams)."""
+    tyre). The Bosch ABS configuration's ``r_nominal`` does not set it (the env's ECU is
+    described by its SensorParams)."""
     from abs_gym.sim.calibration import ecu_rolling_radius
 
     if sensor.r_nominal is not None:

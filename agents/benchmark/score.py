@@ -83,7 +83,7 @@ def _ceiling_module():
             raise
         raise ConfigError(
             "no ceiling table: agents.benchmark.ceiling is not installed (the per-cell ceiling "
-            "of issue 25, item 1); the normalised score needs it"
+            "of the benchmark); the normalised score needs it"
         ) from None
     return ceiling
 
