@@ -13,10 +13,10 @@
 #   compensation; docs/sensors.md, "ECU calibration");
 # * the ECU's sensor monitor (sensor_monitor: a lost or stuck wheel-speed signal replaced by
 #   the axle partner's; docs/sensors.md);
-# * no lateral term (as default.yaml). The training-only lateral-excess term
-#   (learner.lateral_excess: 1.0, lateral_reference: bosch, a hinge on the deviation beyond
-#   0.9 x the Bosch ABS's) held the turn's line on seed 0 but made seeds 1 and 2
-#   collapse in the snow turn (docs/robust.md, "What was tried").
+# * the env's yaw-rate term (reward_weights yaw 2.0: -2 dt ((r - U c)/0.5 rad/s)^2 per ECU period,
+#   r the yaw rate, U c the path's): a local signal that keeps the turn on its line on every
+#   seed (without it the snow turns ended 1.1-1.9 x the Bosch ABS's lateral deviation; the
+#   lateral-deviation terms tried made seeds fall into a slow mode: docs/robust.md).
 # The kept checkpoint is chosen on validation episodes (eval: 3 a cell at 60-80 km/h, seed
 # 10000), never on the test cells. Results per training seed: docs/robust.md.
 algo: ppo
@@ -50,7 +50,7 @@ env:
     shaping: 1.0            # potential-based shaping weight
     shaping_gamma: 1.0      # F = Phi(s') - Phi(s): sums to `shaping` per stop (not gamma-invariant)
     slip_target_mid: 0.1    # log-scale target slip: a = -1, 0, 1 -> 0.04, 0.1, 0.25
-    reward_weights: {lateral: 0.0, yaw: 0.0}   # distance + shaping + lock, as default.yaml
+    reward_weights: {lateral: 0.0, yaw: 2.0}   # + the yaw-rate term: holds the turn (docs/robust.md)
 eval:
   freq: 25000
   episodes: 3              # per cell (criterion "total": the summed distance / Bosch)
