@@ -86,10 +86,20 @@ from abs_gym.physics.body import (
 from abs_gym.physics.brakes import MOD_N_STATE, QB_GAIN_F, QB_GAIN_R, modulator_step_faulty
 from abs_gym.physics.fastmath import atan_f, sincos_f
 from abs_gym.physics.integrate import LOW_SPEED_SLIP, interp_program, step_batch_serial
-from abs_gym.physics.magic_formula import mf_vertical_stiffness, surface_factor
-from abs_gym.physics.mf_lanes import FASTMATH, forces_lane, fx_fy_lane, load_lane, packed_tuple
-from abs_gym.physics.transient import N_TYRE_STATE, Q_EPS_F
-from abs_gym.physics.tyre_lanes import KIN_SLIP_MAX, STIFF_MIN, _lengths_lane, _phi1
+from abs_gym.physics.magic_formula import (
+    effective_radius,
+    load_terms,
+    mf_vertical_stiffness,
+    surface_factor,
+)
+from abs_gym.physics.mf_lanes import FASTMATH, packed_tuple
+from abs_gym.physics.transient import (
+    N_TYRE_STATE,
+    Q_EPS_F,
+    string_forces,
+    string_lengths,
+    string_step,
+)
 from abs_gym.physics.tyre_layout import (
     I_BREFF,
     I_DREFF,
@@ -275,8 +285,7 @@ def _corner2(A, pv, qb, dt, i, j, kc, ksn, iw, fr, kt, ct, fz0, cz, r0, dreff, b
         sd_ = A[OR + ksn * C + r] if ksn >= 0 else 0.0
         uw = vx * cd + vy * sd_
         vw = vx * sd_ - vy * cd
-        rho = fz / fz0
-        re = r0 - (fz0 / cz) * (dreff * atan_f(breff * rho) + freff * rho)
+        re = effective_radius(r0, fz0, cz, dreff, breff, freff, fz)
         re = re if fz > 0.0 else r0
         pc = A[OW + L_PC * C4 + lane]
         tb = gain * pc if pc > 0.0 else 0.0
@@ -332,30 +341,14 @@ def _pass2(A, pv, p, qb, dt):
 
 @njit(**{**_KW, "forceinline": True})
 def _string_lane(pt, uw, vsy, vsx, fz, mux, muy, ksx, ksy, u1, v1, dt, modified, eps):
-    """One tyre of ``tyre_lanes._strings4`` (the same lines): new states and rim forces. A copy
-    on purpose: with the product's ``_strings4`` calling a shared per-tyre helper instead,
-    LLVM emitted 3-4 % more instructions for ``ss_step4`` / ``ms_step4`` (2026-12-24; the
-    benchmark read 0.94-1.02 against the tree before, no better), so the tuned kernel stays as
-    it is; the slow test of this study catches a copy that drifts."""
-    auw = abs(uw)
-    ld = load_lane(pt, fz, 0.0, mux, muy, ksx, ksy)
-    sk, sa = _lengths_lane(pt, fz, ksx, ksy)
-    if modified:
-        ck = abs(ld.kxk * ld.sc)
-        ca = abs(ld.kya * ld.sc)
-        ck = ck if ck > STIFF_MIN else STIFF_MIN
-        ca = ca if ca > STIFF_MIN else STIFF_MIN
-        lim = KIN_SLIP_MAX
-        kap = -vsx / auw if auw * lim > abs(vsx) else (-lim if vsx > 0.0 else lim)
-        tal = vsy / auw if auw * lim > abs(vsy) else (lim if vsy > 0.0 else -lim)
-        fxk, fyk = fx_fy_lane(pt, ld, kap, atan_f(tal))
-        sk = sk * (abs(fxk) + ck * eps) / (ck * (abs(kap) + eps))
-        sa = sa * (abs(fyk) + ca * eps) / (ca * (abs(tal) + eps))
-    ak = auw / sk
-    aa = auw / sa
-    u1 = u1 + (-vsx - ak * u1) * dt * _phi1(ak * dt)
-    v1 = v1 + (vsy - aa * v1) * dt * _phi1(aa * dt)
-    fx, fy, mz = forces_lane(pt, ld, u1 / sk, atan_f(v1 / sa))
+    """One tyre of ``tyre_lanes._strings4`` (the product's helpers of ``transient``): new states
+    and rim forces."""
+    ld = load_terms(pt, fz, 0.0, mux, muy, ksx, ksy)
+    sk, sa = string_lengths(pt, fz, 0.0, ksx, ksy)
+    u1, v1, sk, sa = string_step(pt, ld, u1, v1, abs(uw), vsx, vsy, sk, sa, dt, modified, eps)
+    fx, fy, mz, _, _ = string_forces(
+        u1 / sk, v1 / sa, 0.0, 0.0, sk, sa, 0.0, 0.0, 0.0, 0.0, 0.0, pt, ld
+    )
     return u1, v1, fx, fy, mz
 
 

@@ -94,19 +94,30 @@ LN2_LO = 1.9082149292705877e-10
 EXP_LO = -708.0
 EXP_HI = 709.0
 
-__all__ = ["LANE_INLINE", "atan_f", "cos_f", "exp_f", "sin_f", "sincos_f"]
+__all__ = ["FORMULA_INLINE", "LANE_INLINE", "atan_f", "cos_f", "exp_f", "sin_f", "sincos_f"]
 
 LANE_INLINE = {
     "cache": True,
     "forceinline": True,
     "error_model": "numpy",
-    "fastmath": {"contract", "arcp", "nsz"},
+    "fastmath": {"contract"},
 }
-"""Options of the helpers of the lane kernels: inlined by LLVM (``forceinline``: the
-``alwaysinline`` attribute), not by numba's IR-level ``inline="always"``, whose nested IR copies
-made a four-tyre kernel take ~10 min to compile; no division checks (``error_model="numpy"``:
-the checks are branches that keep a loop from vectorising); FMA contraction. Not
+"""Options of the polynomial functions here and of the lane kernels' helpers: inlined by
+LLVM (``forceinline``: the ``alwaysinline`` attribute), not by numba's IR-level
+``inline="always"``, whose nested IR copies made a four-tyre kernel take ~10 min to compile; no
+division checks (``error_model="numpy"``: the checks are branches that keep a loop from
+vectorising); FMA contraction inside each polynomial. Not 'arcp': a reciprocal rewrite is taken
+or not depending on the code around the inlined function, so the same formula rounded
+differently in two kernels (the forces of ``mf_fx_fy_jac`` and ``mf_fx_fy_at``); not
 'nnan'/'ninf': NaN must propagate to the health check."""
+
+
+FORMULA_INLINE = {"cache": True, "forceinline": True, "error_model": "numpy"}
+"""Options of the tyre formulas' helpers (:mod:`abs_gym.physics.magic_formula`,
+:mod:`abs_gym.physics.transient`), which the scalar kernels and the SIMD lanes share: inlined by
+LLVM like ``LANE_INLINE``, but without fast-math flags, so that each formula rounds the same in
+every kernel it is inlined into (with FMA contraction LLVM fuses differently per context, and
+the forces of ``mf_fx_fy_jac`` would no longer equal those of ``mf_fx_fy_at`` bit for bit)."""
 
 
 @intrinsic

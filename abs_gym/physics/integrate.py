@@ -97,10 +97,8 @@ from abs_gym.physics.brakes import (
 from abs_gym.physics.fastmath import atan_f, sincos_f
 from abs_gym.physics.jit import entry, njit
 from abs_gym.physics.magic_formula import (
-    _safe,
     mf_effective_radius,
     mf_unloaded_radius,
-    mf_vertical_stiffness,
     surface_factor,
 )
 from abs_gym.physics.road import MU_STRIDE, R_KIND, R_MU, R_PROF_N, road_height, road_region
@@ -199,10 +197,6 @@ from abs_gym.physics.tyre_lanes import (
 )
 from abs_gym.physics.tyre_layout import (
     I_ASPECT_RATIO,
-    I_BREFF,
-    I_DREFF,
-    I_FNOMIN,
-    I_FREFF,
     I_RIM_RADIUS,
     I_SURF_KEXP,
     I_UNLOADED_RADIUS,
@@ -239,18 +233,6 @@ MAX_OMEGA = 2000.0  # |Omega| [rad/s]
 STOP_OVERTRAVEL = 0.1  # [m] suspension travel past a bump or rebound stop's clearance
 MAX_AIR = 1.0  # [m] height of a tyre above the road under it (tyre deflection >= -MAX_AIR)
 LOW_SPEED_SLIP = 1.0e-3  # [m/s] below this |U_w| the kinematic slips in the outputs are 0
-
-
-@njit(cache=True)
-def _effective_radius(p, fz):
-    """``mf_effective_radius(p, fz)`` for fz > 0 with the polynomial atan of fastmath (the
-    same formula; the step calls it four times per step)."""
-    fz0 = p[I_FNOMIN]
-    cz = _safe(mf_vertical_stiffness(p))
-    rho = fz / fz0
-    return p[I_UNLOADED_RADIUS] - (fz0 / cz) * (
-        p[I_DREFF] * atan_f(p[I_BREFF] * rho) + p[I_FREFF] * rho
-    )
 
 
 @njit(cache=True)
@@ -601,7 +583,7 @@ def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt
             cd, sd_ = 1.0, 0.0  # cos 0, sin 0
         uw, vw = sae_to_iso_velocity_cs(vx, vy, cd, sd_)
         if fz > 0.0:
-            re = _effective_radius(p, fz)
+            re = mf_effective_radius(p, fz)
         else:
             re = mf_unloaded_radius(p)
         om = x[S_OMEGA + i]

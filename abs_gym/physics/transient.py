@@ -131,23 +131,20 @@ import math
 
 import numpy as np
 
+from abs_gym.physics.fastmath import FORMULA_INLINE, atan_f, exp_f
 from abs_gym.physics.jit import njit
 from abs_gym.physics.magic_formula import (
-    mf_alpha_terms,
-    mf_carcass_stiffness,
-    mf_forces,
+    carcass,
+    forces_at,
+    fx_at,
+    fx_fy_at,
+    fx_fy_jac,
+    fy_at,
     mf_forces_at,
-    mf_fx_combined,
-    mf_fx_fy_at,
-    mf_fx_fy_jac,
-    mf_fy_combined,
-    mf_kappa_terms,
-    mf_limit_alpha,
-    mf_limit_kappa,
     mf_load_terms,
-    mf_relaxation_lengths,
-    mf_unloaded_radius,
     mf_vertical_stiffness,
+    relaxation_lengths,
+    relaxation_load,
 )
 from abs_gym.physics.tyre_layout import (
     I_ALPMAX,
@@ -156,6 +153,7 @@ from abs_gym.physics.tyre_layout import (
     I_KPUMIN,
     I_SURF_KEXP,
     I_SURF_SIGMA,
+    I_UNLOADED_RADIUS,
 )
 
 __all__ = [
@@ -212,80 +210,272 @@ SIGMA_C_MIN = 2.0e-3  # floor of the contact relaxation length [m]
 TAU_AIR = 0.01  # relaxation time of the states of a lifted wheel (fz <= 0) [s]
 CARCASS_MIN = 0.01  # floor of a load-dependent carcass stiffness, fraction of its FNOMIN value
 STIFF_MIN = 1.0  # floor of slip/cornering stiffness used as divisors [N]
+KIN_SLIP_MAX = 1.5  # |kappa|, |tan alpha| limit of the kinematic slip in sigma* ("kinematic")
 _ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
 
-@njit(cache=True)
-def _phi1(z):
-    """(1 - exp(-z))/z for z >= 0, with the series near 0 (= 1 at z = 0)."""
-    if z < 1.0e-5:
-        return 1.0 - 0.5 * z + z * z / 6.0
-    return -math.expm1(-z) / z
+# ---- the terms of the transient models, once ------------------------------------------------
+# Straight-line helpers inlined by LLVM (``LANE_INLINE``): the scalar step below and the SIMD
+# lanes of the vehicle step (``tyre_lanes``, four tyres per loop) call the same functions; in
+# the lanes the low-speed weight ``w`` is the constant 0, so its branches fold away.
+
+
+@njit(**FORMULA_INLINE)
+def phi1(z):
+    """(1 - exp(-z))/z, z >= 0: the series below 1e-3 (error < z^5/720), else the quotient
+    (relative error ~1e-16/z <= 1e-13); both computed, one selected."""
+    zs = z if z > 1.0e-3 else 1.0e-3
+    q = (1.0 - exp_f(-zs)) / zs
+    s = 1.0 - z * (0.5 - z * (1.0 / 6.0 - z * (1.0 / 24.0 - z * (1.0 / 120.0))))
+    return q if z > 1.0e-3 else s
+
+
+@njit(**FORMULA_INLINE)
+def half_length(p, qra1, qra2, fz):
+    """Half contact length a [m] of the MF 6.1 contact model (Besselink et al. 2010), fz > 0:
+    a = r0 (q_ra2 rho/r0 + q_ra1 sqrt(rho/r0)), rho = Fz/c_z the vertical deflection."""
+    r0 = p[I_UNLOADED_RADIUS]
+    x = fz / mf_vertical_stiffness(p) / r0
+    return r0 * (qra2 * x + qra1 * math.sqrt(x))
+
+
+@njit(**FORMULA_INLINE)
+def sigma_c_at(p, sc0, qra1, qra2, fz):
+    """sigma_c: ``sc0`` (``q[Q_SIGMA_C]``) or, if <= 0, the half contact length a(Fz); floored at
+    SIGMA_C_MIN (fz > 0)."""
+    a = half_length(p, qra1, qra2, fz)
+    s = sc0 if sc0 > 0.0 else a
+    return s if s > SIGMA_C_MIN else SIGMA_C_MIN
+
+
+@njit(**FORMULA_INLINE)
+def carcass_at(p, fz, kx0, ky0, cx0, cy0, k_load, c_load, ksx, ksy):
+    """Contact mass carcass (k_cx, k_cy, c_cx, c_cy) at load ``fz``: ``kx0 ... cy0`` (of ``q``),
+    or with ``k_load`` the MF 6.1 file's load-dependent stiffnesses (``mf_carcass_stiffness``,
+    floored at CARCASS_MIN times their FNOMIN values ``kx0``, ``ky0``) and, with ``c_load``,
+    damping in the same proportion; with the "curve_file_sigma" friction scaling times the
+    surface's slip-stiffness factors ``ksx``, ``ksy`` (stiffness and damping): the relaxation
+    lengths stay the file's while the slip stiffness scales with mu, so the carcass C_F/sigma
+    scales with it (as the strings' implied one)."""
+    _, dfz = relaxation_load(p, fz)
+    ccx, ccy = carcass(p, dfz)
+    rx = ccx / kx0
+    ry = ccy / ky0
+    rx = rx if rx > CARCASS_MIN else CARCASS_MIN
+    ry = ry if ry > CARCASS_MIN else CARCASS_MIN
+    kx = kx0 * rx if k_load else kx0
+    ky = ky0 * ry if k_load else ky0
+    cx = cx0 * rx if (k_load and c_load) else cx0
+    cy = cy0 * ry if (k_load and c_load) else cy0
+    file_sigma = p[I_SURF_KEXP] != 0.0 and p[I_SURF_SIGMA] < 0.5
+    kx = kx * ksx if file_sigma else kx
+    cx = cx * ksx if file_sigma else cx
+    ky = ky * ksy if file_sigma else ky
+    cy = cy * ksy if file_sigma else cy
+    return kx, ky, cx, cy
+
+
+@njit(**FORMULA_INLINE)
+def string_lengths(p, fz, gamma, ksx, ksy):
+    """The string models' relaxation lengths sigma_kappa0, sigma_alpha0 (eqs 9-10; MF 6.1: 15,
+    18) at load ``fz``; with the "curve" friction scaling (``p[I_SURF_SIGMA]``) they scale with
+    the slip stiffness (factors ``ksx``, ``ksy`` of the MF load terms), so that the implied
+    carcass stiffness C_F/sigma stays the tyre's on every surface; floored at SIGMA_MIN."""
+    sk, sa = relaxation_lengths(p, fz, gamma)
+    curve_sigma = p[I_SURF_SIGMA] > 0.5
+    sk = abs(sk * ksx if curve_sigma else sk)
+    sa = abs(sa * ksy if curve_sigma else sa)
+    return (sk if sk > SIGMA_MIN else SIGMA_MIN), (sa if sa > SIGMA_MIN else SIGMA_MIN)
+
+
+@njit(**FORMULA_INLINE)
+def stiffnesses(ld):
+    """(|Kxk|, |Kya|) floored at STIFF_MIN from the MF load terms ``ld``: mf_slip_stiffness and
+    mf_cornering_stiffness at the same limited load and camber (same operations), times the
+    surface's slip-stiffness factors ``ld.ksx``, ``ld.ksy`` (1 with "peak" friction scaling)."""
+    ck = abs(ld.kxk * ld.scale)
+    ca = abs(ld.kya * ld.scale)
+    return (ck if ck > STIFF_MIN else STIFF_MIN), (ca if ca > STIFF_MIN else STIFF_MIN)
+
+
+@njit(**FORMULA_INLINE)
+def sigma_star(s0, f, c, eps, x):
+    """sigma* = sigma_0 (|F'| + C eps_F) / (C (|x| + eps_F)), eqs (17), (14)."""
+    return s0 * (abs(f) + c * eps) / (c * (abs(x) + eps))
+
+
+@njit(**FORMULA_INLINE)
+def kinematic_lengths(sk0, sa0, ck, ca, eps, auw, vsx, vsy, p, ld):
+    """sigma_kappa*, sigma_alpha* of eqs (17), (14) evaluated at the kinematic slip of eqs (32),
+    (33) and its steady-state force (``sigma_star = "kinematic"``). The slips are limited to
+    +-KIN_SLIP_MAX, so that they stay defined at |U| -> 0."""
+    lim = KIN_SLIP_MAX
+    kap = -vsx / auw if auw * lim > abs(vsx) else (-lim if vsx > 0.0 else lim)
+    tal = vsy / auw if auw * lim > abs(vsy) else (lim if vsy > 0.0 else -lim)
+    fx, fy = fx_fy_at(p, ld, kap, atan_f(tal))
+    return sigma_star(sk0, fx, ck, eps, kap), sigma_star(sa0, fy, ca, eps, tal)
+
+
+@njit(**FORMULA_INLINE)
+def string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, p, ld):
+    """Rim forces of the string models at the transient slip (kt, ta = tan alpha') and the
+    deflection rates (du1, dv1), with the low-speed damper (time constant ``tau_d`` = w
+    damp_vlow) and offset fade of weight ``w`` (``f0x, f0y, m0z`` = MF(0, 0), used only when
+    w > 0). Returns (fx, fy, mz, kappa', alpha')."""
+    if w > 0.0:
+        # low-speed carcass damper, inside the slip so that the force stays bounded by
+        # the Magic Formula: F ~ C (u1 + tau_d du1/dt)/sigma = C_x u1 + c_low du1/dt
+        kt += tau_d * du1 / sk
+        ta += tau_d * dv1 / sa
+    at = atan_f(ta)
+    fx, fy, mz = forces_at(p, ld, kt, at)  # eqs (21)-(23)
+    if w > 0.0:  # zero-slip offsets faded out, see _mf
+        fx -= w * f0x
+        fy -= w * f0y
+        mz -= w * m0z
+    return fx, fy, mz, kt, at
+
+
+@njit(**FORMULA_INLINE)
+def string_step(p, ld, u1, v1, auw, vsx, vsy, sk, sa, dt, kinematic, eps):
+    """The exact exponential step of the stretched string (``kinematic`` False; sigma = sigma0)
+    or of the modified string with sigma* at the kinematic slip (``kinematic`` True), for inputs
+    held over dt: du1/dt = -vsx - (|U|/sigma) u1, dv1/dt = vsy - (|U|/sigma) v1. Returns the new
+    (u1, v1) and the lengths (sigma_kappa, sigma_alpha) that give the transient slips."""
+    if kinematic:
+        ck, ca = stiffnesses(ld)
+        sk, sa = kinematic_lengths(sk, sa, ck, ca, eps, auw, vsx, vsy, p, ld)
+    ak = auw / sk
+    aa = auw / sa
+    u1 = u1 + (-vsx - ak * u1) * dt * phi1(ak * dt)
+    v1 = v1 + (vsy - aa * v1) * dt * phi1(aa * dt)
+    return u1, v1, sk, sa
+
+
+@njit(**FORMULA_INLINE)
+def _cm_rhs(u, v, X, Y, K, A, vsx, vsy, auw, sc, m, kx, ky, cx, cy, fxc, fyc):
+    """Eqs (24)-(29) with the carcass (kx, ky, cx, cy) of ``carcass_at``: (du, dv, dX, dY, dK,
+    dA)/dt."""
+    du = X - vsx  # eq (28)
+    dv = Y - vsy  # eq (29)
+    fxa = cx * du + kx * u  # eq (34)
+    fya = cy * dv + ky * v  # eq (35)
+    return du, dv, (fxc - fxa) / m, (fyc - fya) / m, (-X - auw * K) / sc, (Y - auw * A) / sc
+
+
+@njit(**FORMULA_INLINE)
+def _cm_solve(b0, b1, b2, b3, b4, b5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22):
+    """Solve (I - h J) z = b for the Jacobian J of eqs (24)-(29), h = gamma dt.
+
+    Block elimination: the rows of u, v, kappa', tan alpha' give those unknowns in terms of
+    V_sx*, V_sy* (u = b_u + h V_sx*, kappa' = (b_k - e V_sx*)/d with e = h/sigma_c,
+    d = 1 + h |U|/sigma_c, ...), which leaves the 2 x 2 system ``a`` in (V_sx*, V_sy*), solved by
+    Cramer's rule: the solution of an LU of the 6 x 6 matrix, without pivoting or memory."""
+    r1 = b2 - hm * kx * b0 + hm / d * (jxk * b4 + jxa * b5)
+    r2 = b3 - hm * ky * b1 + hm / d * (jyk * b4 + jya * b5)
+    det = a11 * a22 - a12 * a21
+    z2 = (a22 * r1 - a12 * r2) / det
+    z3 = (a11 * r2 - a21 * r1) / det
+    return b0 + h * z2, b1 + h * z3, z2, z3, (b4 - e * z2) / d, (b5 + e * z3) / d
+
+
+@njit(**FORMULA_INLINE)
+def contact_mass_step(p, ld, auw, vsx, vsy, sc, m, kc, y, dt, w, f0x, f0y, m0z):
+    """ROS2 (two-stage L-stable Rosenbrock) step of the contact mass model from the state
+    ``y`` = (u, v, V_sx*, V_sy*, kappa', tan alpha'); returns the new state, the rim forces at the
+    new state and the transient slip alpha'. ``ld``: MF load terms; ``sc``: sigma_c
+    (``sigma_c_at``); ``kc``: the carcass (``carcass_at``); ``w``: low-speed weight, ``f0x, f0y,
+    m0z`` = MF(0, 0).
+
+    The Jacobian of eqs (24)-(29) is exact: its four Magic Formula entries are the analytic
+    partials of ``fx_fy_jac`` (one evaluation gives the forces of the first stage and the
+    partials); the linear solves are a block elimination (``_cm_solve``)."""
+    g = _ROS2_GAMMA
+    kx, ky, cx, cy = kc
+    u, v, X, Y, K, A = y
+    fxc, fyc, jxk, dxa, jyk, dya = fx_fy_jac(p, ld, K, atan_f(A))
+    datan = 1.0 / (1.0 + A * A)  # d alpha'/d tan(alpha')
+    jxa = dxa * datan
+    jya = dya * datan
+    # I - h J reduced to the 2 x 2 system of _cm_solve
+    h = g * dt
+    e = h / sc
+    d = 1.0 + h * auw / sc
+    hm = h / m
+    c = hm * e / d
+    a11 = 1.0 + hm * cx + h * hm * kx + c * jxk
+    a12 = -c * jxa
+    a21 = c * jyk
+    a22 = 1.0 + hm * cy + h * hm * ky - c * jya
+    if w > 0.0:  # zero-slip offsets faded out, see _mf
+        fxc -= w * f0x
+        fyc -= w * f0y
+    # stage 1: k1 = W^-1 f(y0)
+    r0, r1, r2, r3, r4, r5 = _cm_rhs(
+        u, v, X, Y, K, A, vsx, vsy, auw, sc, m, kx, ky, cx, cy, fxc, fyc
+    )
+    k0, k1, k2, k3, k4, k5 = _cm_solve(
+        r0, r1, r2, r3, r4, r5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22
+    )
+    # stage 2: l = W^-1 (f(y0 + dt k1) - 2 k1)
+    K1 = K + dt * k4
+    A1 = A + dt * k5
+    fxc, fyc = fx_fy_at(p, ld, K1, atan_f(A1))
+    if w > 0.0:
+        fxc -= w * f0x
+        fyc -= w * f0y
+    r0, r1, r2, r3, r4, r5 = _cm_rhs(
+        u + dt * k0, v + dt * k1, X + dt * k2, Y + dt * k3, K1, A1, vsx, vsy, auw, sc, m, kx, ky,
+        cx, cy, fxc, fyc,
+    )  # fmt: skip
+    l0, l1, l2, l3, l4, l5 = _cm_solve(
+        r0 - 2.0 * k0, r1 - 2.0 * k1, r2 - 2.0 * k2, r3 - 2.0 * k3, r4 - 2.0 * k4, r5 - 2.0 * k5,
+        h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22,
+    )  # fmt: skip
+    u += dt * (1.5 * k0 + 0.5 * l0)
+    v += dt * (1.5 * k1 + 0.5 * l1)
+    X += dt * (1.5 * k2 + 0.5 * l2)
+    Y += dt * (1.5 * k3 + 0.5 * l3)
+    K += dt * (1.5 * k4 + 0.5 * l4)
+    A += dt * (1.5 * k5 + 0.5 * l5)
+    # rim forces at the new state, eqs (34)-(35); Mz the MF moment at the transient slip
+    at = atan_f(A)
+    _, _, mz = forces_at(p, ld, K, at)
+    if w > 0.0:
+        mz -= w * m0z
+    return u, v, X, Y, K, A, cx * (X - vsx) + kx * u, cy * (Y - vsy) + ky * v, mz, at
+
+
+# ---- the scalar step and its helpers -----------------------------------------------------------
 
 
 @njit(cache=True)
 def contact_half_length(p, q, fz):
-    """Half contact length a [m] of the MF 6.1 contact model (Besselink et al. 2010).
-
-    a = r0 (q_ra2 rho/r0 + q_ra1 sqrt(rho/r0)), rho = Fz/c_z the vertical deflection.
-    """
+    """Half contact length a [m] of the MF 6.1 contact model (:func:`half_length`); 0 for
+    fz <= 0."""
     if fz <= 0.0:
         return 0.0
-    r0 = mf_unloaded_radius(p)
-    cz = mf_vertical_stiffness(p)
-    x = fz / cz / r0
-    return r0 * (q[Q_Q_RA2] * x + q[Q_Q_RA1] * math.sqrt(x))
+    return half_length(p, q[Q_Q_RA1], q[Q_Q_RA2], fz)
 
 
 @njit(cache=True)
 def _sigma_c(p, q, fz):
-    s = q[Q_SIGMA_C]
-    if s <= 0.0:
-        s = contact_half_length(p, q, fz)
-    return max(s, SIGMA_C_MIN)
+    return sigma_c_at(p, q[Q_SIGMA_C], q[Q_Q_RA1], q[Q_Q_RA2], fz)
 
 
 @njit(cache=True)
 def _carcass(p, q, fz, ld):
-    """Contact mass carcass (k_cx, k_cy, c_cx, c_cy) at load ``fz``: the values of ``q``, or with
-    ``q[Q_K_LOAD]`` the MF 6.1 file's load-dependent stiffnesses (``mf_carcass_stiffness``,
-    floored at CARCASS_MIN times their FNOMIN values ``q[Q_K_C*]``) and, with ``q[Q_C_LOAD]``,
-    damping in the same proportion; with the "curve_file_sigma" friction scaling times the
-    surface's slip-stiffness factors ``ld.ksx``, ``ld.ksy`` (stiffness and damping)."""
-    kx = q[Q_K_CX]
-    ky = q[Q_K_CY]
-    cx = q[Q_C_CX]
-    cy = q[Q_C_CY]
-    if q[Q_K_LOAD] > 0.5:
-        fx, fy = mf_carcass_stiffness(p, fz)
-        rx = max(fx / kx, CARCASS_MIN)
-        ry = max(fy / ky, CARCASS_MIN)
-        kx *= rx
-        ky *= ry
-        if q[Q_C_LOAD] > 0.5:
-            cx *= rx
-            cy *= ry
-    if p[I_SURF_KEXP] != 0.0 and p[I_SURF_SIGMA] < 0.5:
-        # "curve_file_sigma": the relaxation lengths stay the file's while the slip stiffness
-        # scales with mu, so the carcass C_F/sigma scales with it (as the strings' implied one)
-        kx *= ld.ksx
-        cx *= ld.ksx
-        ky *= ld.ksy
-        cy *= ld.ksy
-    return kx, ky, cx, cy
+    """:func:`carcass_at` with the carcass of ``q`` and the surface factors of ``ld``."""
+    return carcass_at(
+        p, fz, q[Q_K_CX], q[Q_K_CY], q[Q_C_CX], q[Q_C_CY], q[Q_K_LOAD] > 0.5, q[Q_C_LOAD] > 0.5,
+        ld.ksx, ld.ksy,
+    )  # fmt: skip
 
 
 @njit(cache=True)
 def _string_lengths(p, fz, gamma, ld):
-    """The string models' relaxation lengths sigma_kappa0, sigma_alpha0 (eqs 9-10; MF 6.1: 15,
-    18) at load ``fz``; with the "curve" friction scaling (``p[I_SURF_SIGMA]``) they scale with
-    the slip stiffness (factors ``ld.ksx``, ``ld.ksy`` of the MF load terms ``ld``), so that the
-    implied carcass stiffness C_F/sigma stays the tyre's on every surface."""
-    sk, sa = mf_relaxation_lengths(p, fz, gamma)
-    if p[I_SURF_SIGMA] > 0.5:
-        sk *= ld.ksx
-        sa *= ld.ksy
-    return max(abs(sk), SIGMA_MIN), max(abs(sa), SIGMA_MIN)
+    """:func:`string_lengths` with the surface factors of the MF load terms ``ld``."""
+    return string_lengths(p, fz, gamma, ld.ksx, ld.ksy)
 
 
 @njit(cache=True)
@@ -306,19 +496,14 @@ def _mf(p, fz, kt, at, gamma, mu_x, mu_y, w):
     ply-steer, residual torque) are rolling effects; without this a standing, undeflected tyre
     would push with them.
     """
-    fx, fy, mz = mf_forces(p, fz, kt, at, gamma, mu_x, mu_y)
+    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+    fx, fy, mz = forces_at(p, ld, kt, at)
     if w > 0.0:
-        f0x, f0y, m0z = mf_forces(p, fz, 0.0, 0.0, gamma, mu_x, mu_y)
+        f0x, f0y, m0z = forces_at(p, ld, 0.0, 0.0)
         fx -= w * f0x
         fy -= w * f0y
         mz -= w * m0z
     return fx, fy, mz
-
-
-@njit(cache=True, inline="always")
-def _sigma_star(s0, f, c, eps, x):
-    """sigma* = sigma_0 (|F'| + C eps_F) / (C (|x| + eps_F)), eqs (17), (14)."""
-    return s0 * (abs(f) + c * eps) / (c * (abs(x) + eps))
 
 
 @njit(cache=True, inline="always")
@@ -338,9 +523,9 @@ def _modified_slips(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     ``ld`` = ``mf_load_terms(p, fz, gamma, mu_x, mu_y)``."""
     x = u1 / sk0
     y = v1 / sa0
-    fx0, fy0 = mf_fx_fy_at(p, ld, x, math.atan(y))
-    sks = _sigma_star(sk0, fx0, ck, eps, x)  # eq (17)
-    sas = _sigma_star(sa0, fy0, ca, eps, y)  # eq (14)
+    fx0, fy0 = fx_fy_at(p, ld, x, atan_f(y))
+    sks = sigma_star(sk0, fx0, ck, eps, x)  # eq (17)
+    sas = sigma_star(sa0, fy0, ca, eps, y)  # eq (14)
     return u1 / sks, v1 / sas  # eqs (20), (19)
 
 
@@ -353,28 +538,12 @@ def _g_of_slip(s0, f, c, eps, x):
 
 
 @njit(cache=True)
-def _fx_of(p, ld, k, a):
-    """Fx of :func:`mf_fx_fy_at` alone (``ld.ok`` assumed): the Newton solves need one force."""
-    kk = mf_limit_kappa(p, k)
-    return mf_fx_combined(p, ld, mf_kappa_terms(p, ld, kk), mf_limit_alpha(p, a)) * ld.scale
-
-
-@njit(cache=True)
-def _fy_of(p, ld, k, a):
-    """Fy of :func:`mf_fx_fy_at` alone (``ld.ok`` assumed)."""
-    kk = mf_limit_kappa(p, k)
-    kt = mf_kappa_terms(p, ld, kk)
-    at = mf_alpha_terms(p, ld, mf_limit_alpha(p, a))
-    return mf_fy_combined(p, ld, at, kk, kt[3])[0] * ld.scale
-
-
-@njit(cache=True)
 def _slip_residual(x, target, s0, c, eps, other, lateral, p, ld):
     """(g(x) - target, F'(x)) with g = sigma*(x) x of eqs (17)/(20) or (14)/(19)."""
     if lateral:
-        f = _fy_of(p, ld, other, math.atan(x))
+        f = fy_at(p, ld, other, atan_f(x))
     else:
-        f = _fx_of(p, ld, x, other)
+        f = fx_at(p, ld, x, other)
     return _g_of_slip(s0, f, c, eps, x) - target, f
 
 
@@ -393,7 +562,7 @@ def _solve_slip(target, s0, c, eps, lim, other, lateral, guess, p, ld):
     the contact slides), x continues linearly past +-lim with slope 1/SIGMA_MIN, so that the
     relaxation equation pulls the deflection back at once; the Magic Formula clips the slip."""
     if target == 0.0:
-        f0 = _fy_of(p, ld, other, 0.0) if lateral else _fx_of(p, ld, 0.0, other)
+        f0 = fy_at(p, ld, other, 0.0) if lateral else fx_at(p, ld, 0.0, other)
         return 0.0, s0 * (abs(f0) + c * eps) / (c * eps)
     sgn = 1.0 if target > 0.0 else -1.0
     edge = sgn * lim
@@ -452,7 +621,7 @@ def _modified_slips_implicit(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     Returns (kappa', tan alpha', d kappa'/d u1, d tan alpha'/d v1) (partials at fixed other slip).
     Gauss-Seidel over the two directions (coupled only through combined slip), each a scalar
     safeguarded Newton solve; starts from the explicit evaluation (``_modified_slips``)."""
-    if not ld.ok:
+    if not ld.scale > 0.0:
         return u1 / sk0, v1 / sa0, 1.0 / sk0, 1.0 / sa0
     kt, ta = _modified_slips(u1, v1, sk0, sa0, ck, ca, eps, p, ld)
     klim = min(abs(p[I_KPUMIN]), abs(p[I_KPUMAX]))
@@ -460,7 +629,7 @@ def _modified_slips_implicit(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     dk = 1.0 / sk0
     da = 1.0 / sa0
     for _ in range(50):
-        kn, dk = _solve_slip(u1, sk0, ck, eps, klim, math.atan(ta), False, kt, p, ld)
+        kn, dk = _solve_slip(u1, sk0, ck, eps, klim, atan_f(ta), False, kt, p, ld)
         tn, da = _solve_slip(v1, sa0, ca, eps, tlim, kn, True, ta, p, ld)
         conv = abs(kn - kt) <= 1.0e-12 * (1.0 + abs(kn)) and abs(tn - ta) <= 1.0e-12 * (
             1.0 + abs(tn)
@@ -472,72 +641,18 @@ def _modified_slips_implicit(u1, v1, sk0, sa0, ck, ca, eps, p, ld):
     return kt, ta, dk, da
 
 
-KIN_SLIP_MAX = 1.5  # |kappa|, |tan alpha| limit of the kinematic slip in sigma* ("kinematic")
-
-
 @njit(cache=True)
-def _kinematic_lengths(sk0, sa0, ck, ca, eps, auw, vsx, vsy, p, ld):
-    """sigma_kappa*, sigma_alpha* of eqs (17), (14) evaluated at the kinematic slip of eqs (32),
-    (33) and its steady-state force (``sigma_star = "kinematic"``). The slips are limited to
-    +-KIN_SLIP_MAX, so that they stay defined at |U| -> 0."""
-    lim = KIN_SLIP_MAX
-    if auw * lim > abs(vsx):
-        kap = -vsx / auw
-    else:
-        kap = -lim if vsx > 0.0 else lim
-    if auw * lim > abs(vsy):
-        tal = vsy / auw
-    else:
-        tal = lim if vsy > 0.0 else -lim
-    fx, fy = mf_fx_fy_at(p, ld, kap, math.atan(tal))
-    return _sigma_star(sk0, fx, ck, eps, kap), _sigma_star(sa0, fy, ca, eps, tal)
-
-
-@njit(cache=True, inline="always")
-def _stiffnesses_ld(ld):
-    """(|Kxk|, |Kya|) floored at STIFF_MIN from the MF load terms ``ld``: mf_slip_stiffness and
-    mf_cornering_stiffness at the same limited load and camber (same operations), times the
-    surface's slip-stiffness factors ``ld.ksx``, ``ld.ksy`` (1 with "peak" friction scaling)."""
-    kx = ld.kxk * ld.scale if ld.ok else 0.0
-    ky = ld.kya * ld.scale if ld.ok else 0.0
-    return max(abs(kx), STIFF_MIN), max(abs(ky), STIFF_MIN)
-
-
-@njit(cache=True, inline="always")
-def _string_forces(kt, ta, du1, dv1, auw, sk, sa, w, f0x, f0y, m0z, p, q, ld):
-    """Rim forces of the string models at the transient slip (kt, ta = tan alpha') and the
-    deflection rates (du1, dv1), with the low-speed damper and offset fade of weight ``w``
-    (``f0x, f0y, m0z`` = MF(0, 0), used only when w > 0). Returns (fx, fy, mz, kappa', alpha')."""
-    if w > 0.0:
-        # low-speed carcass damper, inside the slip so that the force stays bounded by
-        # the Magic Formula: F ~ C (u1 + tau_d du1/dt)/sigma = C_x u1 + c_low du1/dt
-        tau_d = q[Q_DAMP_VLOW] * w
-        kt += tau_d * du1 / sk
-        ta += tau_d * dv1 / sa
-    at = math.atan(ta)
-    fx, fy, mz = mf_forces_at(p, ld, kt, at)  # eqs (21)-(23)
-    if w > 0.0:  # zero-slip offsets faded out, see _mf
-        fx -= w * f0x
-        fy -= w * f0y
-        mz -= w * m0z
-    return fx, fy, mz, kt, at
-
-
-@njit(cache=True, inline="always")
 def _contact_mass_rhs(y, vsx, vsy, auw, sc, q, kc, fxc, fyc, ds):
-    """ds/dt of eqs (24)-(29) at state ``y`` with contact forces (fxc, fyc) and the carcass
-    ``kc`` = (k_cx, k_cy, c_cx, c_cy) of ``_carcass``; returns (fxa, fya)."""
-    du = y[S_VSX_C] - vsx  # eq (28)
-    dv = y[S_VSY_C] - vsy  # eq (29)
-    fxa = kc[2] * du + kc[0] * y[S_U]  # eq (34)
-    fya = kc[3] * dv + kc[1] * y[S_V]  # eq (35)
-    ds[S_U] = du
-    ds[S_V] = dv
-    ds[S_VSX_C] = (fxc - fxa) / q[Q_M_C]  # eq (24)
-    ds[S_VSY_C] = (fyc - fya) / q[Q_M_C]  # eq (25)
-    ds[S_KAPPA_C] = (-y[S_VSX_C] - auw * y[S_KAPPA_C]) / sc  # eq (26)
-    ds[S_ALPHA_C] = (y[S_VSY_C] - auw * y[S_ALPHA_C]) / sc  # eq (27), sign and |U_w| as eq (33)
-    return fxa, fya
+    """ds/dt of eqs (24)-(29) (``_cm_rhs``) at state ``y`` with contact forces (fxc, fyc) and the
+    carcass ``kc`` = (k_cx, k_cy, c_cx, c_cy) of ``_carcass``; returns the rim (fxa, fya)."""
+    kx, ky, cx, cy = kc
+    r = _cm_rhs(
+        y[S_U], y[S_V], y[S_VSX_C], y[S_VSY_C], y[S_KAPPA_C], y[S_ALPHA_C], vsx, vsy, auw, sc,
+        q[Q_M_C], kx, ky, cx, cy, fxc, fyc,
+    )  # fmt: skip
+    for i in range(N_TYRE_STATE):
+        ds[i] = r[i]
+    return cx * r[S_U] + kx * y[S_U], cy * r[S_V] + ky * y[S_V]  # eqs (34), (35)
 
 
 @njit(cache=True)
@@ -564,9 +679,9 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
             kt = u1 / sk  # eq (11) (without sign(U_w), see module docstring)
             ta = v1 / sa  # tan(alpha'), eq (12)
         else:
-            ck, ca = _stiffnesses_ld(ld)
+            ck, ca = stiffnesses(ld)
             if q[Q_SIGMA_STAR] > 1.5:
-                sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
+                sks, sas = kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
                 kt = u1 / sks
                 ta = v1 / sas
             elif q[Q_SIGMA_STAR] > 0.5:
@@ -579,10 +694,11 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
         ds[S_V1] = dv1
         for i in range(2, N_TYRE_STATE):
             ds[i] = 0.0
-        return _string_forces(kt, ta, du1, dv1, auw, sk, sa, w, f0x, f0y, m0z, p, q, ld)
+        tau_d = q[Q_DAMP_VLOW] * w
+        return string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, p, ld)
     # contact mass, eqs (24)-(35)
     kt = s[S_KAPPA_C]
-    at = math.atan(s[S_ALPHA_C])
+    at = atan_f(s[S_ALPHA_C])
     sc = _sigma_c(p, q, fz)
     fxc, fyc, mz = mf_forces_at(p, ld, kt, at)
     if w > 0.0:  # zero-slip offsets faded out, see _mf
@@ -613,149 +729,20 @@ def transient_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
 
 
 @njit(cache=True, inline="always")
-def _cm_rhs(u, v, X, Y, K, A, vsx, vsy, auw, sc, m, kx, ky, cx, cy, fxc, fyc):
-    """Scalar eqs (24)-(29) (as ``_contact_mass_rhs``) with the carcass (kx, ky, cx, cy) of
-    ``_carcass``: (du, dv, dX, dY, dK, dA)/dt."""
-    du = X - vsx  # eq (28)
-    dv = Y - vsy  # eq (29)
-    fxa = cx * du + kx * u  # eq (34)
-    fya = cy * dv + ky * v  # eq (35)
-    return du, dv, (fxc - fxa) / m, (fyc - fya) / m, (-X - auw * K) / sc, (Y - auw * A) / sc
-
-
-@njit(cache=True, inline="always")
-def _cm_solve(b0, b1, b2, b3, b4, b5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22):
-    """Solve (I - h J) z = b for the Jacobian J of eqs (24)-(29), h = gamma dt.
-
-    Block elimination: the rows of u, v, kappa', tan alpha' give those unknowns in terms of
-    V_sx*, V_sy* (u = b_u + h V_sx*, kappa' = (b_k - e V_sx*)/d with e = h/sigma_c,
-    d = 1 + h |U|/sigma_c, ...), which leaves the 2 x 2 system ``a`` in (V_sx*, V_sy*), solved by
-    Cramer's rule: the solution of an LU of the 6 x 6 matrix, without pivoting or memory."""
-    r1 = b2 - hm * kx * b0 + hm / d * (jxk * b4 + jxa * b5)
-    r2 = b3 - hm * ky * b1 + hm / d * (jyk * b4 + jya * b5)
-    det = a11 * a22 - a12 * a21
-    z2 = (a22 * r1 - a12 * r2) / det
-    z3 = (a11 * r2 - a21 * r1) / det
-    return b0 + h * z2, b1 + h * z3, z2, z3, (b4 - e * z2) / d, (b5 + e * z3) / d
-
-
-@njit(cache=True, inline="always")
 def _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z):
-    """ROS2 (two-stage L-stable Rosenbrock) step of the contact mass model, in place; returns
-    the rim forces at the new state and the transient slips (kappa', alpha'). ``ld``: MF load
-    terms; ``w``: low-speed weight, ``f0x, f0y, m0z`` = MF(0, 0).
-
-    The Jacobian of eqs (24)-(29) is exact: its four Magic Formula entries are the analytic
-    partials of ``mf_fx_fy_jac`` (one evaluation gives the forces of the first stage and the
-    partials); the linear solves are a block elimination (``_cm_solve``); no memory is
-    allocated."""
-    g = _ROS2_GAMMA
-    auw = abs(uw)
-    vsy = vw  # eq (31)
+    """:func:`contact_mass_step` on the state array ``s`` (in place), with the carcass and
+    sigma_c of ``q``; returns the rim forces at the new state and the transient slips."""
     sc = _sigma_c(p, q, fz)
-    m = q[Q_M_C]
-    kx, ky, cx, cy = _carcass(p, q, fz, ld)
-    u = s[S_U]
-    v = s[S_V]
-    X = s[S_VSX_C]
-    Y = s[S_VSY_C]
-    K = s[S_KAPPA_C]
-    A = s[S_ALPHA_C]
-    fx0, fy0, dxk, dxa, dyk, dya = mf_fx_fy_jac(p, ld, K, math.atan(A))
-    datan = 1.0 / (1.0 + A * A)  # d alpha'/d tan(alpha')
-    jxk = dxk
-    jxa = dxa * datan
-    jyk = dyk
-    jya = dya * datan
-    # I - h J reduced to the 2 x 2 system of _cm_solve
-    h = g * dt
-    e = h / sc
-    d = 1.0 + h * auw / sc
-    hm = h / m
-    c = hm * e / d
-    a11 = 1.0 + hm * cx + h * hm * kx + c * jxk
-    a12 = -c * jxa
-    a21 = c * jyk
-    a22 = 1.0 + hm * cy + h * hm * ky - c * jya
-    fxc = fx0
-    fyc = fy0
-    if w > 0.0:  # zero-slip offsets faded out, see _mf
-        fxc -= w * f0x
-        fyc -= w * f0y
-    # stage 1: k1 = W^-1 f(y0)
-    r0, r1, r2, r3, r4, r5 = _cm_rhs(
-        u, v, X, Y, K, A, vsx, vsy, auw, sc, m, kx, ky, cx, cy, fxc, fyc
+    y = (s[S_U], s[S_V], s[S_VSX_C], s[S_VSY_C], s[S_KAPPA_C], s[S_ALPHA_C])
+    u, v, X, Y, K, A, fxa, fya, mz, at = contact_mass_step(
+        p, ld, abs(uw), vsx, vw, sc, q[Q_M_C], _carcass(p, q, fz, ld), y, dt, w, f0x, f0y, m0z
     )
-    k0, k1, k2, k3, k4, k5 = _cm_solve(
-        r0, r1, r2, r3, r4, r5, h, e, d, hm, kx, ky, jxk, jxa, jyk, jya, a11, a12, a21, a22
-    )
-    # stage 2: l = W^-1 (f(y0 + dt k1) - 2 k1)
-    K1 = K + dt * k4
-    A1 = A + dt * k5
-    fxc, fyc = mf_fx_fy_at(p, ld, K1, math.atan(A1))
-    if w > 0.0:
-        fxc -= w * f0x
-        fyc -= w * f0y
-    r0, r1, r2, r3, r4, r5 = _cm_rhs(
-        u + dt * k0,
-        v + dt * k1,
-        X + dt * k2,
-        Y + dt * k3,
-        K1,
-        A1,
-        vsx,
-        vsy,
-        auw,
-        sc,
-        m,
-        kx,
-        ky,
-        cx,
-        cy,
-        fxc,
-        fyc,
-    )
-    l0, l1, l2, l3, l4, l5 = _cm_solve(
-        r0 - 2.0 * k0,
-        r1 - 2.0 * k1,
-        r2 - 2.0 * k2,
-        r3 - 2.0 * k3,
-        r4 - 2.0 * k4,
-        r5 - 2.0 * k5,
-        h,
-        e,
-        d,
-        hm,
-        kx,
-        ky,
-        jxk,
-        jxa,
-        jyk,
-        jya,
-        a11,
-        a12,
-        a21,
-        a22,
-    )
-    u += dt * (1.5 * k0 + 0.5 * l0)
-    v += dt * (1.5 * k1 + 0.5 * l1)
-    X += dt * (1.5 * k2 + 0.5 * l2)
-    Y += dt * (1.5 * k3 + 0.5 * l3)
-    K += dt * (1.5 * k4 + 0.5 * l4)
-    A += dt * (1.5 * k5 + 0.5 * l5)
     s[S_U] = u
     s[S_V] = v
     s[S_VSX_C] = X
     s[S_VSY_C] = Y
     s[S_KAPPA_C] = K
     s[S_ALPHA_C] = A
-    # rim forces at the new state, eqs (34)-(35); Mz the MF moment at the transient slip
-    fxa = cx * (X - vsx) + kx * u
-    fya = cy * (Y - vsy) + ky * v
-    at = math.atan(A)
-    _, _, mz = mf_forces_at(p, ld, K, at)
-    if w > 0.0:
-        mz -= w * m0z
     return fxa, fya, mz, K, at
 
 
@@ -773,49 +760,41 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
     sk, sa = _string_lengths(p, fz, gamma, ld)
     u1 = s[S_U1]
     v1 = s[S_V1]
-    ck = ca = eps = 0.0
-    sks, sas = sk, sa
-    if model == MODEL_STRETCHED_STRING or q[Q_SIGMA_STAR] > 1.5:
-        # exact for inputs held over dt: du1/dt = -vsx - (|U|/sigma) u1, sigma = sigma0 or, for
-        # the "kinematic" modified string, sigma* from the inputs
-        if model != MODEL_STRETCHED_STRING:
-            ck, ca = _stiffnesses_ld(ld)
-            eps = q[Q_EPS_F]
-            sks, sas = _kinematic_lengths(sk, sa, ck, ca, eps, auw, vsx, vsy, p, ld)
-        ak = auw / sks
-        aa = auw / sas
-        fk = -vsx - ak * u1
-        fa = vsy - aa * v1
-    elif q[Q_SIGMA_STAR] > 0.5:
-        ck, ca = _stiffnesses_ld(ld)
-        eps = q[Q_EPS_F]
-        kt, ta, dk, da = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, eps, p, ld)
-        ak = max(auw * dk, 0.0)
-        aa = max(auw * da, 0.0)
-        fk = -vsx - auw * kt
-        fa = vsy - auw * ta
+    ck = ca = 0.0
+    eps = q[Q_EPS_F]
+    explicit = model == MODEL_STRETCHED_STRING or q[Q_SIGMA_STAR] > 1.5
+    if explicit:
+        # exact for inputs held over dt, sigma = sigma0 or, for the "kinematic" modified string,
+        # sigma* from the inputs (string_step)
+        u1, v1, sks, sas = string_step(
+            p, ld, u1, v1, auw, vsx, vsy, sk, sa, dt, model != MODEL_STRETCHED_STRING, eps
+        )
     else:
-        ck, ca = _stiffnesses_ld(ld)
-        eps = q[Q_EPS_F]
-        # eqs (17), (20) and (14), (19) at (u1, v1) and their slopes d kappa'/d u1,
-        # d tan(alpha')/d v1 from the analytic MF partials (mf_fx_fy_jac)
-        x = u1 / sk
-        y = v1 / sa
-        fx0, fy0, dfxk, _, _, dfya = mf_fx_fy_jac(p, ld, x, math.atan(y))
-        kt = u1 / _sigma_star(sk, fx0, ck, eps, x)  # eqs (17), (20)
-        ta = v1 / _sigma_star(sa, fy0, ca, eps, y)  # eqs (14), (19)
-        ak = max(auw * _dslip(x, fx0, dfxk, ck, eps) / sk, 0.0)
-        aa = max(auw * _dslip(y, fy0, dfya / (1.0 + y * y), ca, eps) / sa, 0.0)
-        fk = -vsx - auw * kt
-        fa = vsy - auw * ta
-    u1 = u1 + fk * dt * _phi1(ak * dt)
-    v1 = v1 + fa * dt * _phi1(aa * dt)
+        ck, ca = stiffnesses(ld)
+        if q[Q_SIGMA_STAR] > 0.5:
+            kt, ta, dk, da = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, eps, p, ld)
+            ak = max(auw * dk, 0.0)
+            aa = max(auw * da, 0.0)
+        else:
+            # eqs (17), (20) and (14), (19) at (u1, v1) and their slopes d kappa'/d u1,
+            # d tan(alpha')/d v1 from the analytic MF partials (fx_fy_jac)
+            x = u1 / sk
+            y = v1 / sa
+            fx0, fy0, dfxk, _, _, dfya = fx_fy_jac(p, ld, x, atan_f(y))
+            kt = u1 / sigma_star(sk, fx0, ck, eps, x)  # eqs (17), (20)
+            ta = v1 / sigma_star(sa, fy0, ca, eps, y)  # eqs (14), (19)
+            ak = max(auw * _dslip(x, fx0, dfxk, ck, eps) / sk, 0.0)
+            aa = max(auw * _dslip(y, fy0, dfya / (1.0 + y * y), ca, eps) / sa, 0.0)
+        # exponential Rosenbrock-Euler with the local rates ak, aa
+        u1 = u1 + (-vsx - auw * kt) * dt * phi1(ak * dt)
+        v1 = v1 + (vsy - auw * ta) * dt * phi1(aa * dt)
+        sks, sas = sk, sa
     s[S_U1] = u1
     s[S_V1] = v1
     for i in range(2, N_TYRE_STATE):
         s[i] = 0.0
     # rim forces at the new state (as _eval)
-    if model == MODEL_STRETCHED_STRING or q[Q_SIGMA_STAR] > 1.5:
+    if explicit:
         kt = u1 / sks
         ta = v1 / sas
     elif q[Q_SIGMA_STAR] > 0.5:
@@ -824,7 +803,8 @@ def _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m
         kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, eps, p, ld)
     du1 = -vsx - auw * kt
     dv1 = vsy - auw * ta
-    return _string_forces(kt, ta, du1, dv1, auw, sk, sa, w, f0x, f0y, m0z, p, q, ld)
+    tau_d = q[Q_DAMP_VLOW] * w
+    return string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, p, ld)
 
 
 @njit(cache=True)
@@ -885,7 +865,7 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
             kap = -vsx / auw  # eq (32)
             tal = vsy / auw  # eq (33)
             w = _low_speed_weight(q, auw)
-            fx, fy, _ = _mf(p, fz, kap, math.atan(tal), gamma, mu_x, mu_y, w)
+            fx, fy, _ = _mf(p, fz, kap, atan_f(tal), gamma, mu_x, mu_y, w)
             s[S_KAPPA_C] = kap
             s[S_ALPHA_C] = tal
             kc = _carcass(p, q, fz, mf_load_terms(p, fz, gamma, mu_x, mu_y))
@@ -901,24 +881,24 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
     s[S_U1] = sk * kap
     s[S_V1] = sa * tal
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 1.5:
-        ck, ca = _stiffnesses_ld(ld)
-        if ld.ok:
-            sks, sas = _kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
+        ck, ca = stiffnesses(ld)
+        if ld.scale > 0.0:
+            sks, sas = kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
             s[S_U1] = sks * kap
             s[S_V1] = sas * tal
         return
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 0.5:
         # exact fixed point: kappa' = kappa, tan alpha' = tan alpha give the deflections directly
-        ck, ca = _stiffnesses_ld(ld)
+        ck, ca = stiffnesses(ld)
         eps = q[Q_EPS_F]
-        if ld.ok:
-            fx, fy = mf_fx_fy_at(p, ld, kap, math.atan(tal))
+        if ld.scale > 0.0:
+            fx, fy = fx_fy_at(p, ld, kap, atan_f(tal))
             s[S_U1] = _g_of_slip(sk, fx, ck, eps, kap)
             s[S_V1] = _g_of_slip(sa, fy, ca, eps, tal)
         return
     if model == MODEL_MODIFIED_STRING:
         # Newton iterations on kappa'(u1) = kappa, tan alpha'(v1) = tan alpha (diagonal Jacobian)
-        ck, ca = _stiffnesses_ld(ld)
+        ck, ca = stiffnesses(ld)
         eps = q[Q_EPS_F]
         for _ in range(60):
             u1 = s[S_U1]
