@@ -18,7 +18,7 @@ from abs_gym.physics.abs_bosch import ABS_N_STATE, LPD_N_STATE, bosch_reset, bos
 from abs_gym.physics.body import C_Y, PV_CORNER, PV_CORNER_STRIDE
 from abs_gym.physics.integrate import step_row
 from abs_gym.physics.jit import entry, njit
-from abs_gym.physics.magic_formula import mf_forces
+from abs_gym.physics.magic_formula import mf_fx_fy
 from abs_gym.physics.state import (
     O_AX,
     O_AY,
@@ -394,14 +394,14 @@ def peak_slip(p, fz, mu_x, mu_y):
     n = 600
     for j in range(1, n + 1):
         k = -0.6 * j / n
-        fx, _, _ = mf_forces(p, fz, k, 0.0, 0.0, mu_x, mu_y)
+        fx, _ = mf_fx_fy(p, fz, k, 0.0, 0.0, mu_x, mu_y)
         if fx < best_f:
             best_f = fx
             best_k = k
     h = 0.001
-    f0, _, _ = mf_forces(p, fz, best_k - h, 0.0, 0.0, mu_x, mu_y)
+    f0, _ = mf_fx_fy(p, fz, best_k - h, 0.0, 0.0, mu_x, mu_y)
     f1 = best_f
-    f2, _, _ = mf_forces(p, fz, best_k + h, 0.0, 0.0, mu_x, mu_y)
+    f2, _ = mf_fx_fy(p, fz, best_k + h, 0.0, 0.0, mu_x, mu_y)
     den = f0 - 2.0 * f1 + f2
     if den > 0.0:
         best_k = best_k + 0.5 * h * (f0 - f2) / den

@@ -95,7 +95,7 @@ from abs_gym.physics.brakes import (
     modulator_step_faulty,
 )
 from abs_gym.physics.fastmath import atan_f, sincos_f
-from abs_gym.physics.jit import entry, njit
+from abs_gym.physics.jit import entry, njit, nonliteral
 from abs_gym.physics.magic_formula import (
     mf_effective_radius,
     mf_unloaded_radius,
@@ -817,7 +817,7 @@ def run_one(
         t = x[S_T] + 0.5 * dt  # driver programmes sampled at mid-step (second order)
         hw = interp_program(st, sv, t)
         pm = interp_program(pt, pvv, t)
-        bad = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, True, ws)
+        bad = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, nonliteral(True), ws)
         if bad >= 0:
             return k + 1, n_rec, bad
         if (k + 1) % rec_every == 0 and n_rec < rec.shape[0]:
@@ -850,7 +850,7 @@ def step_row(x, rs, pv, p, q, qb, qa, road, qs, st, sv, pt, pvv, cmd, pm_given, 
         pm = pm_given
         if pm < 0.0:
             pm = interp_program(pt, pvv, t)
-        b = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, False, ws)
+        b = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, nonliteral(False), ws)
         if b >= 0:
             return b
     return -1

@@ -19,9 +19,11 @@ The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 from __future__ import annotations
 
 import numba
+from numba import types
 from numba.core.registry import CPUDispatcher
+from numba.extending import intrinsic
 
-__all__ = ["entry", "njit"]
+__all__ = ["entry", "njit", "nonliteral"]
 
 _ENTRY_DEFAULTS = {"cache": True, "no_cfunc_wrapper": True}
 
@@ -73,3 +75,17 @@ def entry(fn=None, **options):
     if fn is not None and callable(fn) and not options:
         return _decorate(fn, {}, helper=False)
     return lambda f: _decorate(f, options, helper=False)
+
+
+@intrinsic
+def nonliteral(typingctx, x):
+    """``x`` typed as its plain type, not as a literal: a kernel called with the constant
+    ``True`` in one caller and ``False`` in another is otherwise compiled twice (numba
+    specialises a callee on literal bool and int arguments), e.g. the step in ``run_one`` and
+    in ``step_row``; through ``nonliteral`` both calls use one compiled step."""
+    plain = types.unliteral(x)
+
+    def codegen(context, builder, signature, args):
+        return context.cast(builder, args[0], signature.args[0], signature.return_type)
+
+    return plain(x), codegen

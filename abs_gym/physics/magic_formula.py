@@ -42,6 +42,7 @@ import numpy as np
 from abs_gym.physics import tyre_layout as L
 from abs_gym.physics.fastmath import FORMULA_INLINE, atan_f, cos_f, exp_f, sin_f, sincos_f
 from abs_gym.physics.jit import entry, njit
+from abs_gym.physics.packed_block import block_loader
 
 _EPS = 1.0e-6
 """Keeps denominators away from zero (the epsilon_x, epsilon_y, epsilon_K of the PAC2002 docs)."""
@@ -57,6 +58,12 @@ _TWO_OVER_PI = 2.0 / math.pi
 
 _FZ_CAP = 10.0
 """Without FZMAX in the file, loads are limited to _FZ_CAP * FNOMIN (keeps exp(PKX3 dfz) finite)."""
+
+as_block = block_loader(0, L.N_PACKED)
+"""``as_block(p)``: the packed tyre ``p`` (an array) as one ``PackedBlock`` value, or ``p``
+itself if it is one. The public scalar kernels pass the tyre to the helpers as that block, as
+the lane kernels do, so that each helper is compiled once for both (one specialisation fewer per
+helper at the cold start)."""
 
 # Every term below is written once, as straight-line code: each data-dependent ``if`` is a
 # select on values computed anyway, the format flag (MF 6.1 or not) selects between both
@@ -393,10 +400,10 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
     """:class:`MfLoad` at load ``fz``, camber ``gamma`` and friction scalings ``mu_x, mu_y``
     (friction scaling beyond the peak factor, abs_gym.params.surface: the slip stiffnesses scale
     with mu^kexp; 0 "peak": D only; 1 "curve": the whole force-slip curve scales with mu)."""
-    kexp = p[L.I_SURF_KEXP]
-    return load_terms(
-        p, fz, gamma, mu_x, mu_y, surface_factor(kexp, mu_x), surface_factor(kexp, mu_y)
-    )
+    pb = as_block(p)
+    kexp = pb[L.I_SURF_KEXP]
+    ksx = surface_factor(kexp, mu_x)
+    return load_terms(pb, fz, gamma, mu_x, mu_y, ksx, surface_factor(kexp, mu_y))
 
 
 @njit(**FORMULA_INLINE)
@@ -473,19 +480,20 @@ def forces_at(p, ld, kappa, alpha):
 @njit(cache=True)
 def mf_fx_fy_at(p, ld, kappa, alpha):
     """(fx, fy) of :func:`mf_forces` at the load terms ``ld`` (same operations)."""
-    return fx_fy_at(p, ld, kappa, alpha)
+    return fx_fy_at(as_block(p), ld, kappa, alpha)
 
 
 @njit(cache=True)
 def mf_forces_at(p, ld, kappa, alpha):
     """(fx, fy, mz) of :func:`mf_forces` at the load terms ``ld`` (same operations)."""
-    return forces_at(p, ld, kappa, alpha)
+    return forces_at(as_block(p), ld, kappa, alpha)
 
 
 @njit(cache=True)
 def mf_fx_fy(p, fz, kappa, alpha, gamma, mu_x, mu_y):
     """(fx, fy) of :func:`mf_forces` (the same operations, bit-identical) without the moment."""
-    return fx_fy_at(p, mf_load_terms(p, fz, gamma, mu_x, mu_y), kappa, alpha)
+    pb = as_block(p)
+    return fx_fy_at(pb, mf_load_terms(pb, fz, gamma, mu_x, mu_y), kappa, alpha)
 
 
 @njit(cache=True)
@@ -499,7 +507,8 @@ def mf_forces(p, fz, kappa, alpha, gamma, mu_x, mu_y):
     ``mf_fx_fy`` returns the forces alone; ``mf_load_terms`` + ``mf_forces_at`` split off the
     slip-independent part (same operations, bit-identical).
     """
-    return forces_at(p, mf_load_terms(p, fz, gamma, mu_x, mu_y), kappa, alpha)
+    pb = as_block(p)
+    return forces_at(pb, mf_load_terms(pb, fz, gamma, mu_x, mu_y), kappa, alpha)
 
 
 @entry(cache=True)
@@ -572,8 +581,9 @@ def mf_carcass_stiffness(p, fz):
     the reader fills MFeval's defaults (3e5, 1e5 N/m), which are the ``Cx``/``Cy`` columns of
     the reference data.
     """
-    _, dfz = relaxation_load(p, fz)
-    return carcass(p, dfz)
+    pb = as_block(p)
+    _, dfz = relaxation_load(pb, fz)
+    return carcass(pb, dfz)
 
 
 @njit(**FORMULA_INLINE)
@@ -630,7 +640,7 @@ def mf_relaxation_lengths(p, fz, gamma):
     file has no FZMIN, also for fz <= 0), so they stay positive for every load: the transient
     models divide by them.
     """
-    return relaxation_lengths(p, fz, gamma)
+    return relaxation_lengths(as_block(p), fz, gamma)
 
 
 @njit(**FORMULA_INLINE)
@@ -726,10 +736,12 @@ def mf_peak_friction(p, fz, mu_x, mu_y):
 
 @njit(cache=True)
 def _abs_force(p, fz, x, axis, mu_x, mu_y):
+    """|Fx0| at kappa = x (axis 0) or |Fy0| at alpha = x (axis 1), camber 0 (the forces of
+    :func:`mf_forces`; the moment is not needed)."""
     if axis == 0:
-        fx, _fy, _mz = mf_forces(p, fz, x, 0.0, 0.0, mu_x, mu_y)
+        fx, _fy = mf_fx_fy(p, fz, x, 0.0, 0.0, mu_x, mu_y)
         return abs(fx)
-    _fx, fy, _mz = mf_forces(p, fz, 0.0, x, 0.0, mu_x, mu_y)
+    _fx, fy = mf_fx_fy(p, fz, 0.0, x, 0.0, mu_x, mu_y)
     return abs(fy)
 
 
@@ -827,7 +839,7 @@ def fx_fy_jac(p, ld, kappa, alpha):
 def mf_fx_fy_jac(p, ld, kappa, alpha):
     """:func:`fx_fy_jac` (the forces of :func:`mf_fx_fy_at` and their analytic slip
     partials)."""
-    return fx_fy_jac(p, ld, kappa, alpha)
+    return fx_fy_jac(as_block(p), ld, kappa, alpha)
 
 
 @njit(**FORMULA_INLINE)

@@ -70,12 +70,17 @@ def _lower_static_getitem(context, builder, sig, args):
 def block_loader(offset: int, n: int):
     """An intrinsic ``load(arr)``: the ``n`` values of the 1-d float64 array ``arr`` from
     ``offset`` as a :class:`PackedBlock`, by one aggregate load. No bounds check: the callers
-    use it on arrays of their own layout (e.g. ``tyre_lanes.work_array``)."""
+    use it on arrays of their own layout (e.g. ``tyre_lanes.work_array``). With ``offset`` 0
+    a :class:`PackedBlock` of ``n`` values is taken as it is, so that a kernel can accept
+    either (``magic_formula.as_block``)."""
     offset = int(offset)
     blk = PackedBlock(n)
 
     @intrinsic
     def load(typingctx, arr):
+        if isinstance(arr, PackedBlock) and arr.n == blk.n and offset == 0:
+            # already the block (a kernel that takes either): itself
+            return blk(arr), lambda context, builder, signature, args: args[0]
         if not (isinstance(arr, types.Array) and arr.dtype == types.float64 and arr.ndim == 1):
             return None
 

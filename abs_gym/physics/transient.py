@@ -134,6 +134,7 @@ import numpy as np
 from abs_gym.physics.fastmath import FORMULA_INLINE, atan_f, exp_f
 from abs_gym.physics.jit import njit
 from abs_gym.physics.magic_formula import (
+    as_block,
     carcass,
     forces_at,
     fx_at,
@@ -658,6 +659,7 @@ def _contact_mass_rhs(y, vsx, vsy, auw, sc, q, kc, fxc, fyc, ds):
 @njit(cache=True)
 def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
     """Derivatives into ds; returns (fx, fy, mz, kappa', alpha') with rim forces."""
+    pb = as_block(p)
     if model < 0 or model >= N_MODELS:
         raise ValueError("tyre model code must be 0, 1 or 2 (TyreModel.code)")
     auw = abs(uw)
@@ -666,28 +668,28 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
         for i in range(N_TYRE_STATE):
             ds[i] = -s[i] / TAU_AIR
         return 0.0, 0.0, 0.0, 0.0, 0.0
-    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+    ld = mf_load_terms(pb, fz, gamma, mu_x, mu_y)
     w = _low_speed_weight(q, auw)
     f0x = f0y = m0z = 0.0
     if w > 0.0:
-        f0x, f0y, m0z = mf_forces_at(p, ld, 0.0, 0.0)
+        f0x, f0y, m0z = mf_forces_at(pb, ld, 0.0, 0.0)
     if model == MODEL_STRETCHED_STRING or model == MODEL_MODIFIED_STRING:
         u1 = s[S_U1]
         v1 = s[S_V1]
-        sk, sa = _string_lengths(p, fz, gamma, ld)
+        sk, sa = _string_lengths(pb, fz, gamma, ld)
         if model == MODEL_STRETCHED_STRING:
             kt = u1 / sk  # eq (11) (without sign(U_w), see module docstring)
             ta = v1 / sa  # tan(alpha'), eq (12)
         else:
             ck, ca = stiffnesses(ld)
             if q[Q_SIGMA_STAR] > 1.5:
-                sks, sas = kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
+                sks, sas = kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, pb, ld)
                 kt = u1 / sks
                 ta = v1 / sas
             elif q[Q_SIGMA_STAR] > 0.5:
-                kt, ta, _, _ = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], p, ld)
+                kt, ta, _, _ = _modified_slips_implicit(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], pb, ld)
             else:
-                kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], p, ld)
+                kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, q[Q_EPS_F], pb, ld)
         du1 = -vsx - auw * kt  # eq (8) / (16): |U| u1/sigma = |U| kappa'
         dv1 = vsy - auw * ta  # eq (7) / (13)
         ds[S_U1] = du1
@@ -695,17 +697,17 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
         for i in range(2, N_TYRE_STATE):
             ds[i] = 0.0
         tau_d = q[Q_DAMP_VLOW] * w
-        return string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, p, ld)
+        return string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, pb, ld)
     # contact mass, eqs (24)-(35)
     kt = s[S_KAPPA_C]
     at = atan_f(s[S_ALPHA_C])
-    sc = _sigma_c(p, q, fz)
-    fxc, fyc, mz = mf_forces_at(p, ld, kt, at)
+    sc = _sigma_c(pb, q, fz)
+    fxc, fyc, mz = mf_forces_at(pb, ld, kt, at)
     if w > 0.0:  # zero-slip offsets faded out, see _mf
         fxc -= w * f0x
         fyc -= w * f0y
         mz -= w * m0z
-    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, _carcass(p, q, fz, ld), fxc, fyc, ds)
+    fxa, fya = _contact_mass_rhs(s, vsx, vsy, auw, sc, q, _carcass(pb, q, fz, ld), fxc, fyc, ds)
     return fxa, fya, mz, kt, at
 
 
@@ -812,6 +814,7 @@ def tyre_step_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, dt):
     """:func:`tyre_step` that also returns the transient slips (kappa', alpha' [rad]) of the new
     state, those of :func:`transient_slips` (for traces, at no extra cost).
     """
+    pb = as_block(p)
     if model < 0 or model >= N_MODELS:
         raise ValueError("tyre model code must be 0, 1 or 2 (TyreModel.code)")
     if fz <= 0.0:
@@ -819,14 +822,14 @@ def tyre_step_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, dt):
         for i in range(N_TYRE_STATE):
             s[i] *= dec
         return 0.0, 0.0, 0.0, 0.0, 0.0
-    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+    ld = mf_load_terms(pb, fz, gamma, mu_x, mu_y)
     w = _low_speed_weight(q, abs(uw))
     f0x = f0y = m0z = 0.0
     if w > 0.0:  # zero-slip offsets (load and camber only), faded out below v_low
-        f0x, f0y, m0z = mf_forces_at(p, ld, 0.0, 0.0)
+        f0x, f0y, m0z = mf_forces_at(pb, ld, 0.0, 0.0)
     if model == MODEL_CONTACT_MASS:
-        return _step_contact_mass(s, uw, vw, vsx, fz, p, q, dt, ld, w, f0x, f0y, m0z)
-    return _step_strings(model, s, uw, vw, vsx, fz, gamma, p, q, dt, ld, w, f0x, f0y, m0z)
+        return _step_contact_mass(s, uw, vw, vsx, fz, pb, q, dt, ld, w, f0x, f0y, m0z)
+    return _step_strings(model, s, uw, vw, vsx, fz, gamma, pb, q, dt, ld, w, f0x, f0y, m0z)
 
 
 @njit(cache=True)
@@ -850,6 +853,7 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
     velocities vanish: the deflections are set to zero (contact mass: the contact moves with the
     rim, V_s* = V_s, kappa' = tan(alpha') = 0).
     """
+    pb = as_block(p)
     if model < 0 or model >= N_MODELS:
         raise ValueError("tyre model code must be 0, 1 or 2 (TyreModel.code)")
     for i in range(N_TYRE_STATE):
@@ -865,17 +869,17 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
             kap = -vsx / auw  # eq (32)
             tal = vsy / auw  # eq (33)
             w = _low_speed_weight(q, auw)
-            fx, fy, _ = _mf(p, fz, kap, atan_f(tal), gamma, mu_x, mu_y, w)
+            fx, fy, _ = _mf(pb, fz, kap, atan_f(tal), gamma, mu_x, mu_y, w)
             s[S_KAPPA_C] = kap
             s[S_ALPHA_C] = tal
-            kc = _carcass(p, q, fz, mf_load_terms(p, fz, gamma, mu_x, mu_y))
+            kc = _carcass(pb, q, fz, mf_load_terms(pb, fz, gamma, mu_x, mu_y))
             s[S_U] = fx / kc[0]
             s[S_V] = fy / kc[1]
         return
     if auw <= 0.0:
         return
-    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
-    sk, sa = _string_lengths(p, fz, gamma, ld)
+    ld = mf_load_terms(pb, fz, gamma, mu_x, mu_y)
+    sk, sa = _string_lengths(pb, fz, gamma, ld)
     kap = -vsx / auw
     tal = vsy / auw
     s[S_U1] = sk * kap
@@ -883,7 +887,7 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
     if model == MODEL_MODIFIED_STRING and q[Q_SIGMA_STAR] > 1.5:
         ck, ca = stiffnesses(ld)
         if ld.scale > 0.0:
-            sks, sas = kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, p, ld)
+            sks, sas = kinematic_lengths(sk, sa, ck, ca, q[Q_EPS_F], auw, vsx, vsy, pb, ld)
             s[S_U1] = sks * kap
             s[S_V1] = sas * tal
         return
@@ -892,7 +896,7 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         ck, ca = stiffnesses(ld)
         eps = q[Q_EPS_F]
         if ld.scale > 0.0:
-            fx, fy = fx_fy_at(p, ld, kap, atan_f(tal))
+            fx, fy = fx_fy_at(pb, ld, kap, atan_f(tal))
             s[S_U1] = _g_of_slip(sk, fx, ck, eps, kap)
             s[S_V1] = _g_of_slip(sa, fy, ca, eps, tal)
         return
@@ -903,11 +907,11 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
         for _ in range(60):
             u1 = s[S_U1]
             v1 = s[S_V1]
-            kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, eps, p, ld)
+            kt, ta = _modified_slips(u1, v1, sk, sa, ck, ca, eps, pb, ld)
             hu = 1.0e-7 * sk
             hv = 1.0e-7 * sa
-            kt1, _ = _modified_slips(u1 + hu, v1, sk, sa, ck, ca, eps, p, ld)
-            _, ta1 = _modified_slips(u1, v1 + hv, sk, sa, ck, ca, eps, p, ld)
+            kt1, _ = _modified_slips(u1 + hu, v1, sk, sa, ck, ca, eps, pb, ld)
+            _, ta1 = _modified_slips(u1, v1 + hv, sk, sa, ck, ca, eps, pb, ld)
             dk = (kt1 - kt) / hu
             da = (ta1 - ta) / hv
             ek = kt - kap
