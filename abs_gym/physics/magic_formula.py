@@ -395,15 +395,21 @@ def surface_factor(kexp, mu):
     return mu**kexp
 
 
+@njit(**FORMULA_INLINE)
+def load_terms_mu(p, fz, gamma, mu_x, mu_y):
+    """:func:`load_terms` with the friction scaling's factors of ``p`` (friction scaling beyond
+    the peak factor, abs_gym.params.surface: the slip stiffnesses scale with mu^kexp; 0 "peak":
+    D only; 1 "curve": the whole force-slip curve scales with mu)."""
+    kexp = p[L.I_SURF_KEXP]
+    ksx = surface_factor(kexp, mu_x)
+    return load_terms(p, fz, gamma, mu_x, mu_y, ksx, surface_factor(kexp, mu_y))
+
+
 @njit(cache=True)
 def mf_load_terms(p, fz, gamma, mu_x, mu_y):
     """:class:`MfLoad` at load ``fz``, camber ``gamma`` and friction scalings ``mu_x, mu_y``
-    (friction scaling beyond the peak factor, abs_gym.params.surface: the slip stiffnesses scale
-    with mu^kexp; 0 "peak": D only; 1 "curve": the whole force-slip curve scales with mu)."""
-    pb = as_block(p)
-    kexp = pb[L.I_SURF_KEXP]
-    ksx = surface_factor(kexp, mu_x)
-    return load_terms(pb, fz, gamma, mu_x, mu_y, ksx, surface_factor(kexp, mu_y))
+    (:func:`load_terms_mu`)."""
+    return load_terms_mu(as_block(p), fz, gamma, mu_x, mu_y)
 
 
 @njit(**FORMULA_INLINE)

@@ -141,8 +141,7 @@ from abs_gym.physics.magic_formula import (
     fx_fy_at,
     fx_fy_jac,
     fy_at,
-    mf_forces_at,
-    mf_load_terms,
+    load_terms_mu,
     mf_vertical_stiffness,
     relaxation_lengths,
     relaxation_load,
@@ -459,12 +458,12 @@ def contact_half_length(p, q, fz):
     return half_length(p, q[Q_Q_RA1], q[Q_Q_RA2], fz)
 
 
-@njit(cache=True)
+@njit(**FORMULA_INLINE)
 def _sigma_c(p, q, fz):
     return sigma_c_at(p, q[Q_SIGMA_C], q[Q_Q_RA1], q[Q_Q_RA2], fz)
 
 
-@njit(cache=True)
+@njit(**FORMULA_INLINE)
 def _carcass(p, q, fz, ld):
     """:func:`carcass_at` with the carcass of ``q`` and the surface factors of ``ld``."""
     return carcass_at(
@@ -473,7 +472,7 @@ def _carcass(p, q, fz, ld):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(**FORMULA_INLINE)
 def _string_lengths(p, fz, gamma, ld):
     """:func:`string_lengths` with the surface factors of the MF load terms ``ld``."""
     return string_lengths(p, fz, gamma, ld.ksx, ld.ksy)
@@ -497,7 +496,7 @@ def _mf(p, fz, kt, at, gamma, mu_x, mu_y, w):
     ply-steer, residual torque) are rolling effects; without this a standing, undeflected tyre
     would push with them.
     """
-    ld = mf_load_terms(p, fz, gamma, mu_x, mu_y)
+    ld = load_terms_mu(p, fz, gamma, mu_x, mu_y)
     fx, fy, mz = forces_at(p, ld, kt, at)
     if w > 0.0:
         f0x, f0y, m0z = forces_at(p, ld, 0.0, 0.0)
@@ -538,7 +537,7 @@ def _g_of_slip(s0, f, c, eps, x):
     return s0 * (abs(f) + c * eps) * x / (c * (abs(x) + eps))
 
 
-@njit(cache=True)
+@njit(**FORMULA_INLINE)
 def _slip_residual(x, target, s0, c, eps, other, lateral, p, ld):
     """(g(x) - target, F'(x)) with g = sigma*(x) x of eqs (17)/(20) or (14)/(19)."""
     if lateral:
@@ -668,11 +667,11 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
         for i in range(N_TYRE_STATE):
             ds[i] = -s[i] / TAU_AIR
         return 0.0, 0.0, 0.0, 0.0, 0.0
-    ld = mf_load_terms(pb, fz, gamma, mu_x, mu_y)
+    ld = load_terms_mu(pb, fz, gamma, mu_x, mu_y)
     w = _low_speed_weight(q, auw)
     f0x = f0y = m0z = 0.0
     if w > 0.0:
-        f0x, f0y, m0z = mf_forces_at(pb, ld, 0.0, 0.0)
+        f0x, f0y, m0z = forces_at(pb, ld, 0.0, 0.0)
     if model == MODEL_STRETCHED_STRING or model == MODEL_MODIFIED_STRING:
         u1 = s[S_U1]
         v1 = s[S_V1]
@@ -702,7 +701,7 @@ def _eval(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, ds):
     kt = s[S_KAPPA_C]
     at = atan_f(s[S_ALPHA_C])
     sc = _sigma_c(pb, q, fz)
-    fxc, fyc, mz = mf_forces_at(pb, ld, kt, at)
+    fxc, fyc, mz = forces_at(pb, ld, kt, at)
     if w > 0.0:  # zero-slip offsets faded out, see _mf
         fxc -= w * f0x
         fyc -= w * f0y
@@ -822,11 +821,11 @@ def tyre_step_slips(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q, dt):
         for i in range(N_TYRE_STATE):
             s[i] *= dec
         return 0.0, 0.0, 0.0, 0.0, 0.0
-    ld = mf_load_terms(pb, fz, gamma, mu_x, mu_y)
+    ld = load_terms_mu(pb, fz, gamma, mu_x, mu_y)
     w = _low_speed_weight(q, abs(uw))
     f0x = f0y = m0z = 0.0
     if w > 0.0:  # zero-slip offsets (load and camber only), faded out below v_low
-        f0x, f0y, m0z = mf_forces_at(pb, ld, 0.0, 0.0)
+        f0x, f0y, m0z = forces_at(pb, ld, 0.0, 0.0)
     if model == MODEL_CONTACT_MASS:
         return _step_contact_mass(s, uw, vw, vsx, fz, pb, q, dt, ld, w, f0x, f0y, m0z)
     return _step_strings(model, s, uw, vw, vsx, fz, gamma, pb, q, dt, ld, w, f0x, f0y, m0z)
@@ -872,13 +871,13 @@ def tyre_init(model, s, uw, vw, vsx, fz, gamma, mu_x, mu_y, p, q):
             fx, fy, _ = _mf(pb, fz, kap, atan_f(tal), gamma, mu_x, mu_y, w)
             s[S_KAPPA_C] = kap
             s[S_ALPHA_C] = tal
-            kc = _carcass(pb, q, fz, mf_load_terms(pb, fz, gamma, mu_x, mu_y))
+            kc = _carcass(pb, q, fz, load_terms_mu(pb, fz, gamma, mu_x, mu_y))
             s[S_U] = fx / kc[0]
             s[S_V] = fy / kc[1]
         return
     if auw <= 0.0:
         return
-    ld = mf_load_terms(pb, fz, gamma, mu_x, mu_y)
+    ld = load_terms_mu(pb, fz, gamma, mu_x, mu_y)
     sk, sa = _string_lengths(pb, fz, gamma, ld)
     kap = -vsx / auw
     tal = vsy / auw

@@ -1,18 +1,19 @@
 """The transient tyre steps for several tyres at once, branch-free so that LLVM vectorises
-them across the tyres (issue 14; docs/performance.md).
+them across the tyres (docs/performance.md).
 
 * :func:`tyre_step4` (the vehicle step's, ``integrate.step_ws``): the four wheels of a vehicle
   as lanes of one work array (:func:`work_array`, blocks ``W_*``), for the three models:
   stretched string (eqs (7)-(12), exact exponential step), modified string with sigma* at the
   kinematic slip (eqs (13)-(20), ``sigma_star="kinematic"``), contact mass (eqs (24)-(35), ROS2
-  with the exact Jacobian from the lane Magic Formula partials, block elimination to 2 x 2) --
-  the equations and order of :mod:`abs_gym.physics.transient`, with the load-dependent Magic
-  Formula terms once per tyre and step (:func:`abs_gym.physics.mf_lanes.load_lane`) and the
-  polynomial transcendentals of :mod:`abs_gym.physics.fastmath`. Rolling, loaded wheels only
-  (fz > 0, |U_w| >= v_low: no low-speed damper or offset fade), camber 0, every friction
-  scaling ("peak", "curve", "curve_file_sigma", "curve^K": the factors mu^K per wheel come in
-  with the friction multipliers, :func:`set_friction`), for the modified string sigma* at the
-  kinematic slip (:func:`lanes_cover`); the caller runs the scalar ``tyre_step_slips`` otherwise.
+  with the exact Jacobian, block elimination to 2 x 2). This module holds the loops and the
+  work array only: each lane runs the helpers of :mod:`abs_gym.physics.transient` and
+  :mod:`abs_gym.physics.magic_formula` that the scalar ``tyre_step_slips`` runs too (one source
+  for every formula), with the load-dependent Magic Formula terms once per tyre and step
+  (``magic_formula.load_terms``). Rolling, loaded wheels only (fz > 0, |U_w| >= v_low: the
+  low-speed weight is 0, no low-speed damper or offset fade), camber 0, every friction scaling
+  ("peak", "curve", "curve_file_sigma", "curve^K": the factors mu^K per wheel come in with the
+  friction multipliers, :func:`set_friction`), for the modified string sigma* at the kinematic
+  slip (:func:`lanes_cover`); the caller runs the scalar ``tyre_step_slips`` otherwise.
 """
 
 from __future__ import annotations
