@@ -126,13 +126,6 @@ def _mf(b, c, d, e, x):
 
 
 @njit(**FORMULA_INLINE)
-def _g(b, c, e, xs):
-    """The weighting-function shape cos(C atan(B xs - E(B xs - atan B xs))) (4.E52, 4.E60)."""
-    bx = b * xs
-    return cos_f(c * atan_f(bx - e * (bx - atan_f(bx))))
-
-
-@njit(**FORMULA_INLINE)
 def _degressive(lmu):
     """MF 6.1 LMU' = A LMU / (1 + (A - 1) LMU)."""
     return _AMU * lmu / (1.0 + (_AMU - 1.0) * lmu)
@@ -413,52 +406,31 @@ def mf_load_terms(p, fz, gamma, mu_x, mu_y):
 
 
 @njit(**FORMULA_INLINE)
-def _fx_at(p, ld, kappa, alpha):
-    """Unscaled combined-slip Fx = Gxa Fx0 (4.E9-4.E18, 4.E50-4.E57), slips already limited."""
-    kx = kappa + ld.shx
-    ex = _min1(ld.ex_poly * (1.0 - p[L.I_PEX4] * _sign(kx)) * p[L.I_LEX])
-    fx0 = _mf(ld.bx, ld.cx, ld.dx, ex, kx) + ld.svx
-    bxa = (p[L.I_RBX1] + p[L.I_RBX3] * ld.g2) * _cos_atan(p[L.I_RBX2] * kappa) * p[L.I_LXAL]
-    rcx = p[L.I_RCX1]
-    gxa0 = _safe(_g(bxa, rcx, ld.exa, p[L.I_RHX1]))
-    return _g(bxa, rcx, ld.exa, alpha + p[L.I_RHX1]) / gxa0 * fx0
-
-
-@njit(**FORMULA_INLINE)
-def _fy_at(p, ld, kappa, alpha):
-    """Unscaled combined-slip (fy, gyk, svyk): Fy = Gyk Fy0 + SVyk (4.E58-4.E67), slips
-    already limited."""
-    svyk_k = sin_f(p[L.I_RVY5] * atan_f(p[L.I_RVY6] * kappa))
-    ay = alpha + ld.shy
-    fy0 = _fy0(p, ay, ld.kya, ld.cy, ld.by, ld.dy, ld.svy, ld.ey_poly, ld.ey_cam, ld.ey_g)
-    dvyk = ld.dvyk0 * _cos_atan(p[L.I_RVY4] * alpha)
-    byk = (p[L.I_RBY1] + p[L.I_RBY4] * ld.g2) * _cos_atan(p[L.I_RBY2] * (alpha - p[L.I_RBY3]))
-    byk *= p[L.I_LYKA]
-    rcy = p[L.I_RCY1]
-    gyk0 = _safe(_g(byk, rcy, ld.eyk, ld.shyk))
-    svyk = dvyk * svyk_k * p[L.I_LVYKA]
-    gyk = _g(byk, rcy, ld.eyk, kappa + ld.shyk) / gyk0
-    return gyk * fy0 + svyk, gyk, svyk
-
-
-@njit(**FORMULA_INLINE)
 def fx_fy_at(p, ld, kappa, alpha):
-    """(fx, fy) of :func:`mf_forces` at the load terms ``ld`` (the same operations)."""
-    kappa = _clip(kappa, p[L.I_KPUMIN], p[L.I_KPUMAX])
-    alpha = _clip(alpha, p[L.I_ALPMIN], p[L.I_ALPMAX])
-    fx = _fx_at(p, ld, kappa, alpha)
-    fy, _, _ = _fy_at(p, ld, kappa, alpha)
+    """(fx, fy) of :func:`mf_forces` at the load terms ``ld`` (:func:`_slip_core`)."""
+    fx, fy, _, _, _, _, _, _, _, _ = _slip_core(p, ld, kappa, alpha)
     return fx * ld.scale, fy * ld.scale
+
+
+@njit(**FORMULA_INLINE)
+def fx_at(p, ld, kappa, alpha):
+    """Fx of :func:`mf_fx_fy_at` (the Newton solves of the modified string need one force)."""
+    fx, _ = fx_fy_at(p, ld, kappa, alpha)
+    return fx
+
+
+@njit(**FORMULA_INLINE)
+def fy_at(p, ld, kappa, alpha):
+    """Fy of :func:`mf_fx_fy_at`."""
+    _, fy = fx_fy_at(p, ld, kappa, alpha)
+    return fy
 
 
 @njit(**FORMULA_INLINE)
 def forces_at(p, ld, kappa, alpha):
     """(fx, fy, mz) of :func:`mf_forces` at the load terms ``ld``."""
     mf61 = _mf61(p)
-    kappa = _clip(kappa, p[L.I_KPUMIN], p[L.I_KPUMAX])
-    alpha = _clip(alpha, p[L.I_ALPMIN], p[L.I_ALPMAX])
-    fx = _fx_at(p, ld, kappa, alpha)
-    fy, gyk, svyk = _fy_at(p, ld, kappa, alpha)
+    fx, fy, _, _, _, _, gyk, svyk, kappa, alpha = _slip_core(p, ld, kappa, alpha)
     # aligning moment (4.E31-4.E49, combined 4.E71-4.E78); MF 6.1: the moment arm acts on Fy
     # at zero camber
     fy0g0 = _fy0(
@@ -768,7 +740,8 @@ def _mf_d(b, c, d, e, x):
 
 @njit(**FORMULA_INLINE)
 def _g_d(b, c, e, xs):
-    """The weighting-function shape :func:`_g` and its derivative in z = b xs."""
+    """The weighting-function shape cos(C atan(B xs - E(B xs - atan B xs))) (4.E52, 4.E60)
+    and its derivative in z = b xs."""
     z = b * xs
     t = z - e * (z - atan_f(z))
     s, co = sincos_f(c * atan_f(t))
@@ -776,15 +749,17 @@ def _g_d(b, c, e, xs):
 
 
 @njit(**FORMULA_INLINE)
-def fx_fy_jac(p, ld, kappa, alpha):
-    """(fx, fy, dfx/dkappa, dfx/dalpha, dfy/dkappa, dfy/dalpha) at the load terms ``ld``.
+def _slip_core(p, ld, kappa, alpha):
+    """The slip-dependent part of the Magic Formula at the load terms ``ld``, once for every
+    caller: the unscaled combined-slip (fx, fy), their analytic slip partials (dfx/dkappa,
+    dfx/dalpha, dfy/dkappa, dfy/dalpha), the weight Gyk and SVyk of the moment, and the limited
+    slips. :func:`fx_fy_at`, :func:`forces_at` and :func:`fx_fy_jac` all take their forces from
+    here, so they are the same bits in every kernel (LLVM removes what a caller does not use).
 
-    The forces are those of :func:`mf_fx_fy_at` (same formulas, PAC2002 4.E9-4.E30 and the
-    combined-slip weights 4.E50-4.E67); the partials are the analytic derivatives of those
-    formulas, with the curvature factors E (piecewise constant in the sign of the slip) held and
-    zero derivative where the slip is clipped to the file's range (as a one-sided difference
-    there would give). They replace the finite-difference Jacobians of the transient models.
-    """
+    Formulas: PAC2002 4.E9-4.E30 and the combined-slip weights 4.E50-4.E67; the partials are the
+    analytic derivatives of those formulas, with the curvature factors E (piecewise constant in
+    the sign of the slip) held and zero derivative where the slip is clipped to the file's range
+    (as a one-sided difference there would give)."""
     kk = _clip(kappa, p[L.I_KPUMIN], p[L.I_KPUMAX])
     aa = _clip(alpha, p[L.I_ALPMIN], p[L.I_ALPMAX])
     dk_in = 1.0 if kk == kappa else 0.0
@@ -837,8 +812,17 @@ def fx_fy_jac(p, ld, kappa, alpha):
     fy = gyk * fy0 + svyk
     dfy_dk = (dn_y * byk / g0y * fy0 + dvyk * dsvyk_k * lvyka) * dk_in
     dfy_da = (dgyk_db * dbyk * fy0 + gyk * dfy0 + ddvyk * s5 * lvyka) * da_in
+    return fx, fy, dfx_dk, dfx_da, dfy_dk, dfy_da, gyk, svyk, kk, aa
+
+
+@njit(**FORMULA_INLINE)
+def fx_fy_jac(p, ld, kappa, alpha):
+    """(fx, fy, dfx/dkappa, dfx/dalpha, dfy/dkappa, dfy/dalpha) at the load terms ``ld``: the
+    forces of :func:`mf_fx_fy_at` and their analytic slip partials (:func:`_slip_core`), the
+    Jacobians of the transient models (they replace finite differences)."""
+    fx, fy, dxk, dxa, dyk, dya, _, _, _, _ = _slip_core(p, ld, kappa, alpha)
     sc = ld.scale
-    return fx * sc, fy * sc, dfx_dk * sc, dfx_da * sc, dfy_dk * sc, dfy_da * sc
+    return fx * sc, fy * sc, dxk * sc, dxa * sc, dyk * sc, dya * sc
 
 
 @njit(cache=True)
@@ -846,20 +830,3 @@ def mf_fx_fy_jac(p, ld, kappa, alpha):
     """:func:`fx_fy_jac` (the forces of :func:`mf_fx_fy_at` and their analytic slip
     partials)."""
     return fx_fy_jac(as_block(p), ld, kappa, alpha)
-
-
-@njit(**FORMULA_INLINE)
-def fx_at(p, ld, kappa, alpha):
-    """Fx of :func:`mf_fx_fy_at` alone (the Newton solves of the modified string need one force)."""
-    kappa = _clip(kappa, p[L.I_KPUMIN], p[L.I_KPUMAX])
-    alpha = _clip(alpha, p[L.I_ALPMIN], p[L.I_ALPMAX])
-    return _fx_at(p, ld, kappa, alpha) * ld.scale
-
-
-@njit(**FORMULA_INLINE)
-def fy_at(p, ld, kappa, alpha):
-    """Fy of :func:`mf_fx_fy_at` alone."""
-    kappa = _clip(kappa, p[L.I_KPUMIN], p[L.I_KPUMAX])
-    alpha = _clip(alpha, p[L.I_ALPMIN], p[L.I_ALPMAX])
-    fy, _, _ = _fy_at(p, ld, kappa, alpha)
-    return fy * ld.scale
