@@ -4,7 +4,7 @@ ideal-slip oracle's target and the training's peak-slip signal, ``BrakingCore.ka
 from __future__ import annotations
 
 from abs_gym.physics.jit import entry
-from abs_gym.physics.magic_formula import mf_forces
+from abs_gym.physics.magic_formula import mf_fx_fy
 
 
 @entry(cache=True)
@@ -17,14 +17,14 @@ def peak_slip(p, fz, mu_x, mu_y):
     n = 600
     for j in range(1, n + 1):
         k = -0.6 * j / n
-        fx, _, _ = mf_forces(p, fz, k, 0.0, 0.0, mu_x, mu_y)
+        fx, _ = mf_fx_fy(p, fz, k, 0.0, 0.0, mu_x, mu_y)
         if fx < best_f:
             best_f = fx
             best_k = k
     h = 0.001
-    f0, _, _ = mf_forces(p, fz, best_k - h, 0.0, 0.0, mu_x, mu_y)
+    f0, _ = mf_fx_fy(p, fz, best_k - h, 0.0, 0.0, mu_x, mu_y)
     f1 = best_f
-    f2, _, _ = mf_forces(p, fz, best_k + h, 0.0, 0.0, mu_x, mu_y)
+    f2, _ = mf_fx_fy(p, fz, best_k + h, 0.0, 0.0, mu_x, mu_y)
     den = f0 - 2.0 * f1 + f2
     if den > 0.0:
         best_k = best_k + 0.5 * h * (f0 - f2) / den
