@@ -15,8 +15,9 @@ import sys
 from numba.core import event
 
 #: what the line says about the duration: the cold start of ``python -m abs_gym.bench startup``
-#: on the reference 2-core machine, rounded up (docs/performance.md, "Compile time")
-EXPECTED = "about half a minute"
+#: on the reference 2-core machine, ~34 s idle and 45-56 s with other jobs on it
+#: (docs/performance.md, "The cold start")
+EXPECTED = "half a minute to a minute on two cores"
 
 _MESSAGE = (
     "abs_gym: compiling the simulator's numba kernels (first run after an install or an "

@@ -1,17 +1,20 @@
 """The compile options of the package's numba kernels, in one place.
 
-Two decorators, both ``cache=True`` by default and neither with a C callback (``cfunc``)
-wrapper, which nothing here uses:
+Two decorators, neither with a C callback (``cfunc``) wrapper, which nothing here uses:
 
 * :func:`entry` -- a kernel that Python code calls (``init_state``, ``step_batch``, the env
-  kernels, ...): :func:`numba.njit` with its Python wrapper.
+  kernels, ...): :func:`numba.njit` with its Python wrapper, ``cache=True`` by default.
 * :func:`njit` -- a helper that other kernels call: compiled **without** the Python (CPython)
-  wrapper. Building, optimising and machine-compiling that wrapper was a fifth of the cold-start
-  compile time, and a helper called from kernels never uses it (docs/performance.md,
-  "Compile time"). Calling such a helper from Python still works: the first Python call
-  compiles a twin with the wrapper (not cached on disk), so tests and notebooks can call any
-  kernel; only that direct call pays a second compile.
+  wrapper, and to LLVM IR only (:class:`_LinkOnlyLibrary`): numba links a callee's IR into
+  each caller and compiles the caller's whole module to machine code, so a helper's own
+  machine code was never executed -- yet generating it (and the wrapper) was a large part of
+  the cold start (docs/performance.md, "The cold start"). A helper has no cache entry of its
+  own; its callers' entries hold its code, so a warm start loads no helper, and a process that
+  compiles a new caller compiles the helpers under it again (IR only). Calling a helper from
+  Python still works: the first Python call compiles a twin with the wrapper (not cached on
+  disk), so tests and notebooks can call any kernel; only that direct call pays a compile.
 
+:func:`nonliteral` keeps a constant argument from making a second specialisation of a callee.
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 ``error_model``, ``parallel``...); ``cache`` may be turned off.
 """
@@ -20,12 +23,74 @@ from __future__ import annotations
 
 import numba
 from numba import types
+from numba.core.codegen import JITCodeLibrary, JITCPUCodegen
+from numba.core.compiler import CompilerBase, DefaultPassBuilder
+from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.registry import CPUDispatcher
+from numba.core.typed_passes import AnnotateTypes
 from numba.extending import intrinsic
 
 __all__ = ["entry", "njit", "nonliteral"]
 
 _ENTRY_DEFAULTS = {"cache": True, "no_cfunc_wrapper": True}
+
+
+class _LinkOnlyLibrary(JITCodeLibrary):
+    """The code library of a helper: optimised LLVM IR that its callers link in, never machine
+    code of its own. Numba machine-compiles every library it finalizes, but a helper's code runs
+    only as part of its callers' modules (each caller links the IR of its callees and compiles
+    all of it), so the helper's own machine code was generated and never executed; for the
+    step and the tyre kernels that was a large part of the cold start. Not cached: the callers'
+    cache entries hold the code, and a process that compiles a new caller compiles the
+    helpers' IR again."""
+
+    def _finalize_final_module(self):
+        self._finalize_dynamic_globals()
+        self._verify_declare_only_symbols()
+        self._finalized = True
+
+
+_set_env = JITCPUCodegen.set_env
+
+
+def _set_env_if_loaded(self, env_name, env):
+    """numba's ``set_env`` (the address of a function's environment object into its global),
+    skipped for a link-only library, whose globals are not in the execution engine (numba
+    would write to address 0). A nopython helper without a Python wrapper never reads its
+    environment."""
+    if self._engine.get_global_value_address(env_name):
+        _set_env(self, env_name, env)
+
+
+JITCPUCodegen.set_env = _set_env_if_loaded
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
+class _LinkOnly(LoweringPass):
+    """Gives the function being compiled a :class:`_LinkOnlyLibrary` (before the lowering
+    pass, which would otherwise create an ordinary one)."""
+
+    _name = "abs_gym_link_only_library"
+
+    def __init__(self):
+        LoweringPass.__init__(self)
+
+    def run_pass(self, state):
+        if state.library is None:
+            lib = state.targetctx.codegen().create_library(state.func_id.func_qualname)
+            lib.__class__ = _LinkOnlyLibrary
+            state.library = lib
+        return False
+
+
+class _HelperCompiler(CompilerBase):
+    """numba's nopython pipeline with :class:`_LinkOnly` before the lowering."""
+
+    def define_pipelines(self):
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_LinkOnly, AnnotateTypes)
+        pm.finalize()
+        return [pm]
 
 
 class _KernelHelper(CPUDispatcher):
@@ -57,10 +122,9 @@ def _decorate(fn, options, helper: bool):
         return disp
     opts["no_cpython_wrapper"] = True
     opts["nopython"] = True
-    disp = _KernelHelper(py_func=fn, locals={}, targetoptions=opts)
-    if cache:
-        disp.enable_caching()
-    return disp
+    # no machine code and no cache entry of its own (_LinkOnlyLibrary); ``cache`` is accepted
+    # for the callers' sake (their entries hold the helper's code)
+    return _KernelHelper(py_func=fn, locals={}, targetoptions=opts, pipeline_class=_HelperCompiler)
 
 
 def njit(fn=None, **options):
