@@ -151,3 +151,49 @@ def test_startup_benchmark_runs_cold_and_warm():
     cold = {name for name, _, _ in out["cold"]["kernels"]}
     assert "abs_gym.physics.integrate.step_ws" in cold
     assert not [k for k in out["warm"]["kernels"] if k[0].startswith("abs_gym.")]
+
+
+def test_helpers_are_compiled_to_ir_only_and_their_callers_run():
+    """A helper (``jit.njit``) gets a link-only library (no machine code of its own); its caller
+    links its IR and runs; a Python call of the helper goes to its twin."""
+
+    @jit.njit
+    def _twice(x):
+        return 2.0 * x
+
+    @jit.entry(cache=False)
+    def _call(x):
+        return _twice(x) + 1.0
+
+    assert _call(3.0) == 7.0
+    (cres,) = _twice.overloads.values()
+    assert isinstance(cres.library, jit._LinkOnlyLibrary)
+    assert not cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
+    assert _twice(2.0) == 4.0
+
+
+def test_nonliteral_keeps_one_specialisation():
+    """The constants True and False through ``jit.nonliteral``: one compiled callee, not one per
+    literal value (as numba compiles them otherwise)."""
+
+    @jit.njit
+    def _flag(b):
+        return 1.0 if b else 0.0
+
+    @jit.entry(cache=False)
+    def _both():
+        return _flag(jit.nonliteral(True)) + 2.0 * _flag(jit.nonliteral(False))
+
+    assert _both() == 1.0
+    assert len(_flag.overloads) == 1
+
+    @jit.njit
+    def _flag2(b):
+        return 1.0 if b else 0.0
+
+    @jit.entry(cache=False)
+    def _literal():
+        return _flag2(True) + 2.0 * _flag2(False)
+
+    assert _literal() == 1.0
+    assert len(_flag2.overloads) == 2  # what nonliteral avoids
