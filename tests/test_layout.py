@@ -239,10 +239,7 @@ def test_save_png_writes_a_palette_png(tmp_path):
 
 _ISSUE = re.compile(r"\bissues?[ -]#?\d+", re.I)
 #: files still to be worded without tracker numbers: path -> why they are not yet
-ISSUE_REFS_LEFT = {
-    "abs_gym/physics/mf_lanes.py": "changed by the parallel tyre-kernel work now",
-    "abs_gym/physics/tyre_lanes.py": "changed by the parallel tyre-kernel work now",
-}
+ISSUE_REFS_LEFT: dict[str, str] = {}
 
 
 def test_no_tracker_numbers_in_code_and_docs():
