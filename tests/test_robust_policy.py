@@ -1,4 +1,4 @@
-"""The shipped robust policy (agents/pretrained/ppo_slip_robust, configs/train/robust.yaml seed 4):
+"""The shipped robust policy (agents/pretrained/ppo_slip_robust, configs/train/robust.yaml seed 2):
 its saved ECU settings and held-out cells where the earlier policies failed."""
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def test_the_policy_brings_its_ecu(policy):
     "label",
     [
         "tyre 205/60R15, ECU 0.334 m/contact_mass/dry/straight",  # a tyre change the ECU was not told
-        "contact_mass/dry/straight/sensor_dropout FL",
+        "contact_mass/wet/straight/sensor_stuck RR",
         "tyre 255/40R18/contact_mass/wet/straight",
     ],
 )

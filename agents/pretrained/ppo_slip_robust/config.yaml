@@ -1,7 +1,7 @@
 algo: ppo
 total_timesteps: 400000
 n_envs: 64
-seed: 4
+seed: 2
 normalize_obs: true
 normalize_reward: true
 checkpoint_freq: 50000
@@ -30,7 +30,7 @@ env:
     slip_target_mid: 0.1
     reward_weights:
       lateral: 0.0
-      yaw: 0.0
+      yaw: 2.0
   plants:
   - {}
   - sensor: tone_ring
