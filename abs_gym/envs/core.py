@@ -17,12 +17,34 @@ from gymnasium import spaces
 
 from abs_gym.envs import kernel as K
 from abs_gym.envs import observation as ob
+from abs_gym.envs.actions import action_space, observation_space, per_wheel_actions
+from abs_gym.envs.ecu import (  # noqa: F401  (the ECU's timing and calibration, re-exported)
+    ADAPT_MAX,
+    ADAPT_V_MIN,
+    ADAPT_WINDOW,
+    DEFAULT_DECISION_PERIOD,
+    _bosch_params,
+    control_steps,
+    decision_steps,
+    ecu_radius,
+)
 from abs_gym.envs.options import (
     EpisodeChoice,
     OptionSet,
     manoeuvre_name,
     parse_options,
     suite_options,
+)
+from abs_gym.envs.score import (  # noqa: F401  (the episode's score, re-exported)
+    FINAL_FLAGS,
+    LEGACY_METRICS,
+    SCORE_METRICS,
+    friction_limit_ratio,
+)
+from abs_gym.envs.semantics import (  # noqa: F401  (semantics_differences re-exported)
+    SEMANTICS_VERSION,
+    action_semantics,
+    semantics_differences,
 )
 from abs_gym.envs.task import (  # noqa: F401  (ACTION_MODES, MODE_CODE, SLIP_SOURCES re-exported)
     ACTION_MODES,
@@ -52,75 +74,9 @@ from abs_gym.sim.ride import check_road_speed
 from abs_gym.sim.scenarios import Scenario, braking_scenarios
 from abs_gym.sim.simulator import health_error
 
-#: default decision period per mode [s]; None = the control (ECU) period. The target modes
-#: hold their action for 10 ms (five ECU periods; docs/results.md, "Action modes")
-DEFAULT_DECISION_PERIOD = {
-    "valve": None,
-    "pressure_rate": None,
-    "continuous": None,
-    "pressure_target": 0.01,
-    "slip_target": 0.01,
-    "residual": 0.01,
-}
-
-#: the ECU's rolling-radius adaptation (``radius_adaptation``): it averages the front wheels'
-#: free-rolling radius over the last ``ADAPT_WINDOW`` seconds of the lead-in (every ECU period),
-#: learns at most a factor ``1 +- ADAPT_MAX`` (a production ECU's tyre tolerance compensation
-#: covers a few per cent; +-15 % also covers a temporary spare wheel) and nothing below
-#: ``ADAPT_V_MIN`` [m/s]
-ADAPT_WINDOW = 0.5
-ADAPT_MAX = 0.15
-ADAPT_V_MIN = 5.0
-
-#: version of :meth:`BrakingCore.action_semantics`'s record
-SEMANTICS_VERSION = 1
-
-
-def semantics_differences(recorded: dict, actual: dict) -> list[str]:
-    """The differences between a policy's recorded action semantics and an env's, one line
-    each (``"decision_period: trained with 0.01, this env 0.002"``); empty when they agree.
-    A key missing on one side counts as a difference (a setting the other mode reads)."""
-    out = []
-    for k in sorted(set(recorded) | set(actual)):
-        if k == "version":
-            continue
-        a, b = recorded.get(k, "<not set>"), actual.get(k, "<not set>")
-        if isinstance(a, float) and isinstance(b, float):
-            same = math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
-        else:
-            same = a == b
-        if not same:
-            out.append(f"{k}: trained with {a!r}, this env {b!r}")
-    return out
-
-
-#: the episode's score, added to ``info`` at its end (see AbsBrakingEnv "Episode End")
-SCORE_METRICS = (
-    "braking_distance_m",
-    "ideal_distance_m",
-    "friction_limit_ratio",
-    "stopping_time_s",
-    "max_lateral_deviation_m",
-    "final_heading_error_rad",
-    "wheel_lock_time_s",
-)
-#: old names of score keys, still in ``info`` (as aliases) and read from old result files:
-#: ``abs_efficiency`` was v0^2 / (2 mu g) / distance, which is no bound (rolling resistance,
-#: drag and the load dependence of mu are in the plant: it reaches 1.005), so it is now
-#: ``friction_limit_ratio``; the benchmark's efficiency is the ceiling's
-#: (``agents.benchmark.ceiling.ceiling_efficiency``)
-LEGACY_METRICS = {"abs_efficiency": "friction_limit_ratio"}
-FINAL_FLAGS = ("stopped", "numerical_failure")
 #: re-draws of one row in one reset before its options count as unable to make an episode
 MAX_REDRAWS = 16
 _TERM_KEYS = tuple(f"reward_{name}" for name in K.TERM_NAMES)
-
-
-def friction_limit_ratio(distance: float, ideal_distance: float) -> float:
-    """``ideal_distance / distance``: the stop's length against the friction limit v0^2 /
-    (2 mu_peak g) of a point mass (formerly ``abs_efficiency``; not a bound: drag, rolling
-    resistance and the load dependence of mu let a stop reach it). NaN when ``distance <= 0``."""
-    return ideal_distance / distance if distance > 0 else float("nan")
 
 
 def manoeuvre_scenarios(
@@ -128,68 +84,6 @@ def manoeuvre_scenarios(
 ) -> dict[str, Scenario]:
     """The env's manoeuvres as scenarios (:func:`abs_gym.sim.scenarios.braking_scenarios`)."""
     return braking_scenarios(turn_hand_wheel_deg, pedal_apply_time)
-
-
-def _whole_multiple(value: float, unit: float) -> int:
-    """``value / unit`` if it is a whole number >= 1, else 0."""
-    n = int(round(value / unit))
-    if n >= 1 and math.isfinite(value) and abs(n * unit - value) < 1e-9 * max(1.0, value):
-        return n
-    return 0
-
-
-def control_steps(period: float, dt: float, sensor: SensorParams, action_mode: str, bosch) -> int:
-    """Physics steps per control (ECU) period; checks the period against the physics step,
-    the tone ring's read period and (residual mode) the Bosch ECU period."""
-    n_sub = _whole_multiple(period, dt)
-    if not n_sub:
-        raise ConfigError(
-            f"control_period ({period} s) must be a whole multiple of the physics step ({dt} s)"
-        )
-    if sensor.kind == "tone_ring" and not _whole_multiple(period, sensor.ecu_period):
-        raise ConfigError(
-            f"control_period ({period} s) must be a whole multiple of the tone ring's read period "
-            f"(sensor ecu_period {sensor.ecu_period} s)"
-        )
-    if action_mode == "residual" and bosch is not None and abs(period - bosch.period) > 1e-12:
-        raise ConfigError(
-            f"action_mode 'residual' needs control_period equal to the Bosch ECU period "
-            f"({bosch.period} s), got {period} s"
-        )
-    return n_sub
-
-
-def decision_steps(decision_period: float | None, action_mode: str, period: float) -> int:
-    """ECU periods per decision (the mode's default when ``decision_period`` is None)."""
-    dp = DEFAULT_DECISION_PERIOD.get(action_mode) if decision_period is None else decision_period
-    dp = period if dp is None else float(dp)
-    n_ecu = _whole_multiple(dp, period)
-    if not n_ecu:
-        raise ConfigError(
-            f"decision_period ({decision_period} s) must be a whole multiple of the control "
-            f"(ECU) period ({period} s)"
-        )
-    return n_ecu
-
-
-def _bosch_params(abs_params):
-    from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
-    from abs_gym.params.loading import resolve_params
-
-    return resolve_params(abs_params, BoschAbsParams, default_bosch_abs,
-                          BoschAbsParams.from_yaml, "abs_params")  # fmt: skip
-
-
-def ecu_radius(sensor: SensorParams, tyre, vehicle) -> float:
-    """[m] the env ECU's calibrated rolling radius: ``sensor.r_nominal`` if set, else derived
-    from the tyre (:func:`abs_gym.sim.calibration.ecu_rolling_radius`; 0.334 m for the default
-    tyre). The Bosch ABS configuration's ``r_nominal`` does not set it (the env's ECU is
-    described by its SensorParams)."""
-    from abs_gym.sim.calibration import ecu_rolling_radius
-
-    if sensor.r_nominal is not None:
-        return float(sensor.r_nominal)
-    return ecu_rolling_radius(tyre, vehicle)
 
 
 class BrakingCore:
@@ -397,90 +291,22 @@ class BrakingCore:
     # ---- what the action and the observation mean ------------------------------------------
 
     def action_semantics(self) -> dict[str, Any]:
-        """What the env's action and observation mean, as plain JSON values: the record a saved
-        policy keeps (``policy_io.json`` "semantics") and is checked against
-        (:func:`semantics_differences`). The action mode (``"continuous"`` as its current name
-        ``"pressure_rate"``), channels, control and decision periods, the observation layout
-        (version, size, privileged) and the settings of the mode's inner loop; settings another
-        mode does not read are left out."""
-        t = self.task
-        mode = "pressure_rate" if t.action_mode == "continuous" else t.action_mode
-        out: dict[str, Any] = {
-            "version": SEMANTICS_VERSION,
-            "action_mode": mode,
-            "channels": int(t.channels),
-            "control_period": float(self.control_period),
-            "decision_period": float(self.decision_period),
-            "observation_layout": ob.OBS_LAYOUT_VERSION,
-            "observation_size": int(self.n_obs),
-            "privileged": bool(t.privileged),
-        }
-        if mode == "slip_target":
-            out.update(
-                slip_source=t.slip_source,
-                slip_target_max=float(t.slip_target_max),
-                slip_target_mid=None if t.slip_target_mid is None else float(t.slip_target_mid),
-                slip_gain=float(t.slip_gain),
-                slip_gain_speed=float(t.slip_gain_speed),
-            )
-        elif mode == "pressure_target":
-            out["pressure_target_max_bar"] = float(t.pressure_target_max_bar)
-        elif mode == "residual":
-            out["residual_scale"] = float(t.residual_scale)
-            out["residual_modulator"] = t.residual_modulator
-        return out
+        """What the env's action and observation mean, as plain JSON values
+        (:func:`abs_gym.envs.semantics.action_semantics`)."""
+        return action_semantics(self.task, self.control_period, self.decision_period, self.n_obs)
 
-    # ---- spaces ----------------------------------------------------------------------------
+    # ---- spaces and actions ----------------------------------------------------------------
 
     def single_observation_space(self) -> spaces.Box:
-        return spaces.Box(-ob.OBS_BOUND, ob.OBS_BOUND, (self.n_obs,), np.float64)
+        return observation_space(self.n_obs)
 
     def single_action_space(self) -> spaces.Space:
-        if self.action_mode == "valve":
-            return spaces.MultiDiscrete([3] * self.channels)
-        return spaces.Box(-1.0, 1.0, (self.channels,), np.float32)
-
-    # ---- actions -----------------------------------------------------------------------------
+        return action_space(self.action_mode, self.channels)
 
     def commands(self, actions: Any) -> np.ndarray:
         """Validate the (n, channels) actions and expand them to per-wheel actions (n, 4) in
-        [-1, 1] (valve: -1 release, 0 hold, +1 apply); the kernel turns them into modulator
-        commands each ECU period."""
-        a = np.asarray(actions)
-        want = (self.n, self.channels)
-        if a.shape != want:
-            if self.n == 1 and a.shape == (self.channels,):
-                a = a.reshape(want)
-            else:
-                raise ValueError(
-                    f"action must have shape {want[1:] if self.n == 1 else want}, got {a.shape}"
-                )
-        if self.action_mode == "valve":
-            if not np.issubdtype(a.dtype, np.integer):
-                af = a.astype(np.float64)
-                if not np.all(np.isfinite(af)) or np.any(af != np.round(af)):
-                    raise ValueError(
-                        f"valve actions must be integers 0 (release), 1 (hold), 2 (apply); got {a.tolist()}"
-                    )
-                a = af.astype(np.int64)
-            if np.any((a < 0) | (a > 2)):
-                raise ValueError(
-                    f"valve actions must be 0 (release), 1 (hold) or 2 (apply); got {a.tolist()}"
-                )
-            c = a.astype(np.float64) - 1.0
-        else:
-            c = a.astype(np.float64)
-            if not np.isfinite(c).all():
-                raise ValueError(f"{self.action_mode} actions must be finite, got {a.tolist()}")
-            np.minimum(c, 1.0, out=c)  # documented: outside the box -> clipped
-            np.maximum(c, -1.0, out=c)
-        cmd = self.ACT
-        if self.channels == 4:
-            cmd[:] = c
-        else:
-            cmd[:, :3] = c
-            cmd[:, 3] = c[:, 2]
-        return cmd
+        [-1, 1] (:func:`abs_gym.envs.actions.per_wheel_actions`, written into one array)."""
+        return per_wheel_actions(actions, self.n, self.channels, self.action_mode, self.ACT)
 
     # ---- reset ---------------------------------------------------------------------------------
 
