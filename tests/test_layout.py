@@ -24,8 +24,6 @@ KERNEL_DECORATORS = {"njit", "jit", "entry", "vectorize", "guvectorize", "cfunc"
 
 #: modules over MODULE_LINES lines: path -> why
 LONG_MODULES = {
-    "abs_gym/envs/core.py": "BrakingCore and its 38 options: not split yet; its options are to "
-    "become a named structure (the house's second pass, left open)",
     "agents/benchmark/ceiling.py": "the ceiling search (CMA-ES driver, schedules, table I/O): "
     "not split yet",
     "agents/benchmark/run.py": "the benchmark CLI and its report: not split yet",
@@ -33,7 +31,6 @@ LONG_MODULES = {
     "split yet",
 }
 LONG_FUNCTIONS = {
-    "abs_gym/envs/core.py:BrakingCore.__init__": "its 38 keyword options (see LONG_MODULES)",
     "agents/benchmark/ceiling.py:compute_ceiling": "see LONG_MODULES (benchmark package)",
     "agents/benchmark/run.py:markdown": "see LONG_MODULES (benchmark package)",
     "agents/benchmark/splits.py:_test_out_specs": "one literal list of the 34 held-out cells",

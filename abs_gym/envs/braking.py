@@ -7,6 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from abs_gym.envs.config import CoreConfig
 from abs_gym.envs.core import BrakingCore
 from abs_gym.envs.options import manoeuvre_name, override
 
@@ -219,7 +220,7 @@ class AbsBrakingEnv(gym.Env):
                 f"unknown render_mode {render_mode!r}; valid: {self.metadata['render_modes']}"
             )
         self.render_mode = render_mode
-        self.core = BrakingCore(1, **kwargs)
+        self.core = BrakingCore(1, CoreConfig.of(**kwargs))
         self.observation_space = self.core.single_observation_space()
         self.action_space = self.core.single_action_space()
         self._needs_reset = True

@@ -18,6 +18,7 @@ from gymnasium import spaces
 from abs_gym.envs import kernel as K
 from abs_gym.envs import observation as ob
 from abs_gym.envs.actions import action_space, observation_space, per_wheel_actions
+from abs_gym.envs.config import CoreConfig
 from abs_gym.envs.ecu import (  # noqa: F401  (the ECU's timing and calibration, re-exported)
     ADAPT_MAX,
     ADAPT_V_MIN,
@@ -39,6 +40,7 @@ from abs_gym.envs.score import (  # noqa: F401  (the episode's score, re-exporte
     FINAL_FLAGS,
     LEGACY_METRICS,
     SCORE_METRICS,
+    episode_score,
     friction_limit_ratio,
 )
 from abs_gym.envs.semantics import (  # noqa: F401  (semantics_differences re-exported)
@@ -54,17 +56,14 @@ from abs_gym.envs.task import (  # noqa: F401  (ACTION_MODES, MODE_CODE, SLIP_SO
     RewardWeights,
     TaskParams,
 )
-from abs_gym.envs.task import reward_weights as reward_weights_of
-from abs_gym.errors import ConfigError, SimulationError
+from abs_gym.errors import SimulationError
 from abs_gym.params.road import RoadProfile
 from abs_gym.params.sensors import (
-    WHEEL_NAMES,
     FaultSpec,
     SensorParams,
     parse_faults,
     resolve_sensor,
 )
-from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
 from abs_gym.physics.peak_slip import peak_slip
 from abs_gym.sim.batch import PARALLEL_MIN_ROWS, VehicleBatch
@@ -89,91 +88,39 @@ def manoeuvre_scenarios(
 class BrakingCore:
     """N braking episodes advanced together (module docstring).
 
-    ``sensor``: the wheel-speed sensors and the ECU's signal processing (a
+    ``config``: the options as one :class:`~abs_gym.envs.config.CoreConfig` (what the envs
+    build from their keyword arguments); ``kwargs`` (the same names) change it. ``sensor``: the wheel-speed sensors and the ECU's signal processing (a
     :class:`~abs_gym.params.sensors.SensorParams`, ``"ideal"`` (default) or ``"tone_ring"``);
     ``faults``: the faults of every episode (FaultSpecs; ``reset(options={"faults": ...})``
     sets them per episode). The other arguments: ``AbsBrakingEnv`` "Arguments".
     """
 
-    def __init__(
-        self,
-        n_envs: int = 1,
-        *,
-        action_mode: str = "continuous",
-        channels: int = 4,
-        tyre_model: Any = "random",
-        surface: Any = "random",
-        manoeuvre: Any = "straight",
-        speed: Any = None,
-        control_period: float | None = None,
-        decision_period: float | None = None,
-        slip_source: str = "estimate",
-        slip_target_max: float = 0.25,
-        slip_target_mid: float | None = None,
-        slip_gain: float = 10.0,
-        slip_gain_speed: float = 20.0,
-        pressure_target_max_bar: float = 160.0,
-        residual_scale: float = 1.0,
-        residual_modulator: str = "valve",
-        shaping: float = 0.0,
-        shaping_gamma: float = 0.99,
-        privileged: bool = False,
-        max_episode_time: float = 20.0,
-        v_stop: float = 0.1,
-        reward_weights: Any = None,
-        dt: float | None = None,
-        vehicle=None,
-        tyre=None,
-        transient=None,
-        brakes=None,
-        abs_params=None,
-        parallel: bool | None = None,
-        friction_scaling: str = DEFAULT_FRICTION_SCALING,
-        turn_hand_wheel_deg: float | None = None,
-        pedal_apply_time: float | None = None,
-        sensor: Any = None,
-        faults: Any = None,
-        road: Any = None,
-        suite: Any = None,
-        radius_adaptation: bool = False,
-        sensor_monitor: bool = False,
-    ):
-        if parallel not in (None, True, False):
-            raise ConfigError(f"parallel must be None (auto), True or False, got {parallel!r}")
-        # the task's constants first: a bad argument fails before the plant is built
-        task = TaskParams(
-            action_mode=action_mode, channels=channels, privileged=bool(privileged),
-            slip_source=slip_source, slip_target_max=slip_target_max,
-            slip_target_mid=slip_target_mid, slip_gain=slip_gain,
-            slip_gain_speed=slip_gain_speed, pressure_target_max_bar=pressure_target_max_bar,
-            residual_scale=residual_scale, residual_modulator=residual_modulator,
-            shaping=shaping, shaping_gamma=shaping_gamma,
-            max_episode_time=max_episode_time, v_stop=v_stop,
-            weights=reward_weights_of(reward_weights), radius_adaptation=radius_adaptation,
-            sensor_monitor=sensor_monitor,
-        )  # fmt: skip
+    def __init__(self, n_envs: int = 1, config: CoreConfig | None = None, **kwargs: Any):
+        #: the options (:class:`~abs_gym.envs.config.CoreConfig`; ``kwargs`` change them)
+        self.config = c = CoreConfig.of(config, **kwargs)
+        task = c.task()  # the task's constants first: a bad option fails before the plant
         self.n = int(n_envs)
-        self.parallel = (self.n >= PARALLEL_MIN_ROWS) if parallel is None else bool(parallel)
-        self.sensor: SensorParams = resolve_sensor(sensor)
-        self.faults: tuple[FaultSpec, ...] = parse_faults(faults)
+        self.parallel = (self.n >= PARALLEL_MIN_ROWS) if c.parallel is None else bool(c.parallel)
+        self.sensor: SensorParams = resolve_sensor(c.sensor)
+        self.faults: tuple[FaultSpec, ...] = parse_faults(c.faults)
         self.options: OptionSet = dataclasses.replace(
-            parse_options(tyre_model, surface, manoeuvre, speed, road),
+            parse_options(c.tyre_model, c.surface, c.manoeuvre, c.speed, c.road),
             faults=self.faults,
             sensor_noise=self.sensor.kind == "tone_ring",
         )
-        if suite is not None:  # draw each episode from a suite's cells (abs_gym.envs.suites)
-            self.options = suite_options(self.options, suite)
-        self.scenarios = manoeuvre_scenarios(turn_hand_wheel_deg, pedal_apply_time)
-        bosch_p = _bosch_params(abs_params)
+        if c.suite is not None:  # draw each episode from a suite's cells (abs_gym.envs.suites)
+            self.options = suite_options(self.options, c.suite)
+        self.scenarios = manoeuvre_scenarios(c.turn_hand_wheel_deg, c.pedal_apply_time)
+        bosch_p = _bosch_params(c.abs_params)
         self.batch = VehicleBatch(
-            self.n, vehicle=vehicle, tyre=tyre, transient=transient, brakes=brakes,
-            controller=BoschAbs(bosch_p), friction_scaling=friction_scaling, sensor=self.sensor,
-            **({} if dt is None else {"dt": dt}),
+            self.n, vehicle=c.vehicle, tyre=c.tyre, transient=c.transient, brakes=c.brakes,
+            controller=BoschAbs(bosch_p), friction_scaling=c.friction_scaling, sensor=self.sensor,
+            **({} if c.dt is None else {"dt": c.dt}),
         )  # fmt: skip
         #: [m] the ECU's calibrated rolling radius (:func:`ecu_radius`); the default Bosch ABS
         #: (``abs_params`` None: the residual mode's) uses the same; a given one its own
         self.r_nominal = ecu_radius(self.sensor, self.batch.sim.tyre, self.batch.sim.vehicle)
-        if abs_params is None and self.r_nominal != bosch_p.r_nominal:
+        if c.abs_params is None and self.r_nominal != bosch_p.r_nominal:
             bosch_p = dataclasses.replace(bosch_p, r_nominal=self.r_nominal)
             self.batch.qa[:] = bosch_p.pack()
         bosch = BoschAbs(bosch_p)
@@ -182,10 +129,10 @@ class BrakingCore:
         self.dt = self.batch.dt
         # the R13-H test runs as episodes: {label: (Scenario, FrictionMap)} (their own surface)
         self.fixed_episodes = env_episodes(self.batch.sim.vehicle.a)
-        period = self.sensor.ecu_period if control_period is None else float(control_period)
-        self.n_sub = control_steps(period, self.dt, self.sensor, action_mode, bosch)
+        period = self.sensor.ecu_period if c.control_period is None else float(c.control_period)
+        self.n_sub = control_steps(period, self.dt, self.sensor, c.action_mode, bosch)
         self.control_period = period
-        self.n_ecu = decision_steps(decision_period, action_mode, period)
+        self.n_ecu = decision_steps(c.decision_period, c.action_mode, period)
         self.decision_period = self.n_ecu * period
         self.task = dataclasses.replace(
             task,
@@ -496,32 +443,11 @@ class BrakingCore:
         return dict(zip(_TERM_KEYS, self.TERMS[i].tolist(), strict=True))
 
     def final_info(self, i: int) -> dict[str, Any]:
-        """Episode score (added to ``info`` at the episode's end)."""
-        b = self.batch
-        e = self.E[i]
-        x = b.X[i]
-        dist = float(x[S.S_DIST] - e[K.E_DIST0])
-        d_ideal = float(e[K.E_D_IDEAL])
-        out = {
-            "braking_distance_m": dist,
-            "ideal_distance_m": d_ideal,
-            "friction_limit_ratio": friction_limit_ratio(dist, d_ideal),
-            "stopping_time_s": float(x[S.S_T] - e[K.E_T0]),
-            "max_lateral_deviation_m": float(e[K.E_MAXLAT]),
-            "final_heading_error_rad": float(e[K.E_HEAD]),
-            "wheel_lock_time_s": float(e[K.E_LOCK]),
-            "episode_return": float(e[K.E_RET]),
-            "stopped": bool(self.FLAGS[i, 0] and not self.failed[i]),
-            "numerical_failure": bool(self.failed[i]),
-            "faults": [f.describe() for f in self.choices[i].faults],
-        }
-        if self.task.sensor_monitor:  # the wheels whose sensor the ECU judged faulty
-            out["sensors_rejected"] = [WHEEL_NAMES[w] for w in range(4) if e[K.E_SFLAG + w] > 0.5]
-        for old, new in LEGACY_METRICS.items():
-            out[old] = out[new]
-        if self.failed[i]:
-            out["error"] = self.errors[i]
-        return out
+        """Episode score (added to ``info`` at the episode's end; :func:`episode_score`)."""
+        return episode_score(
+            self.batch.X[i], self.E[i], bool(self.FLAGS[i, 0]), bool(self.failed[i]),
+            self.errors[i], self.choices[i].faults, self.task.sensor_monitor,
+        )  # fmt: skip
 
     @property
     def wheel_speed_scale(self) -> np.ndarray:

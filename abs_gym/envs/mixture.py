@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from abs_gym.envs.config import CoreConfig
 from abs_gym.envs.core import BrakingCore, semantics_differences
 from abs_gym.envs.sb3 import AbsBrakingSB3VecEnv
 from abs_gym.errors import ConfigError
@@ -146,6 +147,7 @@ class PlantMixtureVecEnv(VecEnv):
         clash = sorted(k for p in plants for k in p if k in common)
         if clash:
             raise ConfigError(f"plant options also given as common env options: {clash}")
+        base = CoreConfig.of(**common)  # the common options once; each plant changes its own
         rows = split_rows(num_envs, len(plants))
         self.plants = plants
         self.rows = rows
@@ -153,7 +155,7 @@ class PlantMixtureVecEnv(VecEnv):
         start = 0
         for p, n in zip(plants, rows, strict=True):
             s = None if seed is None else int(seed) + start
-            self.envs.append(AbsBrakingSB3VecEnv(n, seed=s, **common, **p))
+            self.envs.append(AbsBrakingSB3VecEnv(n, seed=s, config=base.replace(**p)))
             start += n
         ref = self.envs[0].core.action_semantics()
         for i, e in enumerate(self.envs[1:], start=1):

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from abs_gym.envs.config import CoreConfig
 from abs_gym.envs.core import BrakingCore
 
 
@@ -29,11 +30,21 @@ class AbsBrakingSB3VecEnv(VecEnv):
     """SB3 VecEnv over ``num_envs`` batched braking episodes; kwargs as ``AbsBrakingEnv``."""
 
     def __init__(
-        self, num_envs: int, seed: int | None = None, *, core: BrakingCore | None = None, **kwargs
+        self,
+        num_envs: int,
+        seed: int | None = None,
+        *,
+        core: BrakingCore | None = None,
+        config: CoreConfig | None = None,
+        **kwargs,
     ):
-        if core is not None and (kwargs or core.n != int(num_envs)):
-            raise TypeError("AbsBrakingSB3VecEnv: give either a core of num_envs rows or kwargs")
-        self.core = BrakingCore(int(num_envs), **kwargs) if core is None else core
+        if core is not None and (kwargs or config is not None or core.n != int(num_envs)):
+            raise TypeError(
+                "AbsBrakingSB3VecEnv: give either a core of num_envs rows or options (config, kwargs)"
+            )
+        if core is None:
+            core = BrakingCore(int(num_envs), CoreConfig.of(config, **kwargs))
+        self.core = core
         self.render_mode = None
         super().__init__(
             int(num_envs), self.core.single_observation_space(), self.core.single_action_space()

@@ -39,6 +39,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from abs_gym.envs import kernel as K
+from abs_gym.envs.config import CoreConfig
 from abs_gym.envs.core import FINAL_FLAGS, LEGACY_METRICS, SCORE_METRICS, BrakingCore
 from abs_gym.envs.options import override
 
@@ -74,7 +75,7 @@ class AbsBrakingVectorEnv(VectorEnv):
             raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.num_envs = int(num_envs)
-        self.core = BrakingCore(self.num_envs, **kwargs)
+        self.core = BrakingCore(self.num_envs, CoreConfig.of(**kwargs))
         self.single_observation_space = self.core.single_observation_space()
         self.single_action_space = self.core.single_action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
