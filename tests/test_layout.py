@@ -29,7 +29,6 @@ LONG_MODULES = {
     "split yet",
 }
 LONG_FUNCTIONS = {
-    "agents/benchmark/ceiling_search.py:compute_ceiling": "the CMA-ES driver: not split yet",
     "agents/benchmark/run.py:markdown": "see LONG_MODULES (benchmark package)",
     "agents/benchmark/splits.py:_test_out_specs": "one literal list of the 34 held-out cells",
 }

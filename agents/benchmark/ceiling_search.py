@@ -9,7 +9,6 @@ import math
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -94,6 +93,112 @@ def _feasible(r: dict, lat_bound: float) -> bool:
     )
 
 
+class _Best:
+    """The best feasible candidate of a search so far (its objective, score row, schedule)."""
+
+    def __init__(self, lat_bound: float):
+        self.lat_bound = lat_bound
+        self.f = math.inf
+        self.row: dict | None = None
+        self.sched: np.ndarray | None = None
+
+    def consider(self, scheds, rows) -> list[float]:
+        """The candidates' objectives; keeps the shortest feasible one."""
+        fs = []
+        for s, r in zip(scheds, rows, strict=True):
+            f = _objective(r, self.lat_bound)
+            fs.append(f)
+            if _feasible(r, self.lat_bound) and (
+                self.row is None or r["braking_distance_m"] < self.row["braking_distance_m"]
+            ):
+                self.f, self.row, self.sched = f, r, np.array(s)
+        return fs
+
+
+def _import_cma():
+    try:
+        import cma
+    except ImportError as e:  # pragma: no cover - depends on the install
+        raise ConfigError(
+            "the ceiling search needs cma (CMA-ES): pip install 'abs_gym[benchmark]'"
+        ) from e
+    return cma
+
+
+def _warm_starts(ev: ScheduleEvaluator, config: CeilingConfig, runs_ref: dict, best: _Best):
+    """The oracle's schedule and each warm-start controller's trajectory fitted to the knots,
+    evaluated: ``({name: {"distance_m", "lat_m"}}, the coordinates of the best start)``."""
+    starts = {"oracle_schedule": ev.base[:, None] * np.ones((1, config.knots))}
+    for name in config.warm_start:
+        starts[f"fit:{name}"] = fit_schedule(runs_ref[name], ev.u_knots, ev.v0, config.slip_max)
+    names_w = list(starts)
+    rows_w = ev.evaluate([starts[k] for k in names_w])
+    warm = {
+        k: {"distance_m": r["braking_distance_m"], "lat_m": r["max_lateral_deviation_m"]}
+        for k, r in zip(names_w, rows_w, strict=True)
+    }
+    fw = best.consider([starts[k] for k in names_w], rows_w)
+    return warm, ev.to_coords(starts[names_w[int(np.argmin(fw))]])
+
+
+def _cma_runs(cma, ev, config: CeilingConfig, best: _Best, x0, ref_min: float, log, key: str):
+    """The budget, then (while a reference controller is still shorter) up to ``restarts``
+    extensions of the same size; within each, CMA-ES restarts from the best point with half
+    the step when it stops early. ``starts`` independent runs of the budget from the warm
+    start (other seeds) come first, then the extensions. Returns (generations, the runs)."""
+    gens = 0
+    runs: list[dict] = []
+    x_warm = ev.to_coords(best.sched) if best.sched is not None else x0
+    plan = [(0, k) for k in range(config.starts)]
+    plan += [(p, 0) for p in range(1, config.restarts + 1)]
+    for phase, start in plan:
+        if phase > 0 and best.row is not None and best.row["braking_distance_m"] <= ref_min:
+            break
+        used = 0
+        sigma = config.sigma0 / (1 + phase)
+        first = True
+        while used + config.popsize <= config.budget:
+            if start > 0 and first:
+                x0 = x_warm
+            elif best.sched is not None:
+                x0 = ev.to_coords(best.sched)
+            first = False
+            es = cma.CMAEvolutionStrategy(
+                x0,
+                sigma,
+                {
+                    "popsize": config.popsize,
+                    "seed": 1 + int(config.seed) * 1009 + len(runs),
+                    "verbose": -9,
+                    "bounds": [list(ev.bounds[0]), list(ev.bounds[1])],
+                    "tolfun": 1e-4,
+                    "tolx": 1e-5,
+                },
+            )
+            n0 = used
+            while used + config.popsize <= config.budget and not es.stop():
+                xs = es.ask()
+                scheds = [ev.to_schedule(x) for x in xs]
+                fs = best.consider(scheds, ev.evaluate(scheds))
+                es.tell(xs, fs)
+                used += len(xs)
+                gens += 1
+                if log and gens % 20 == 0:
+                    b = best.row["braking_distance_m"] if best.row else math.nan
+                    log(f"  {key}: generation {gens}, best feasible {b:.3f} m")
+            runs.append(
+                {
+                    "phase": phase,
+                    "start": start,
+                    "sigma0": sigma,
+                    "evaluations": used - n0,
+                    "stop": sorted(es.stop()),
+                }
+            )
+            sigma /= 2
+    return gens, runs
+
+
 def compute_ceiling(
     cell: BenchCell,
     config: CeilingConfig | None = None,
@@ -108,112 +213,46 @@ def compute_ceiling(
     search is not done: give it more budget)."""
     cell = _check_cell(cell)
     config = config or CeilingConfig()
-    try:
-        import cma
-    except ImportError as e:  # pragma: no cover - depends on the install
-        raise ConfigError(
-            "the ceiling search needs cma (CMA-ES): pip install 'abs_gym[benchmark]'"
-        ) from e
+    cma = _import_cma()
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     names = list(dict.fromkeys(["bosch", *references, *config.warm_start]))
     runs_ref = reference_runs(cell, names)
     refs = {k: v["row"] for k, v in runs_ref.items() if k == "bosch" or k in references}
     lat_bound = max(refs["bosch"]["max_lateral_deviation_m"], LAT_FLOOR_M)
     ev = ScheduleEvaluator(cell, config)
+    best = _Best(lat_bound)
     try:
-        # warm starts: the oracle's schedule, each controller's trajectory fitted to the knots
-        starts = {"oracle_schedule": ev.base[:, None] * np.ones((1, config.knots))}
-        for name in config.warm_start:
-            starts[f"fit:{name}"] = fit_schedule(runs_ref[name], ev.u_knots, ev.v0, config.slip_max)
-        names_w = list(starts)
-        rows_w = ev.evaluate([starts[k] for k in names_w])
-        warm = {
-            k: {"distance_m": r["braking_distance_m"], "lat_m": r["max_lateral_deviation_m"]}
-            for k, r in zip(names_w, rows_w, strict=True)
-        }
+        warm, x0 = _warm_starts(ev, config, runs_ref, best)
         n_warm = ev.episodes
-        best: dict[str, Any] = {"f": math.inf, "row": None, "sched": None}
-
-        def consider(scheds, rows):
-            fs = []
-            for s, r in zip(scheds, rows, strict=True):
-                f = _objective(r, lat_bound)
-                fs.append(f)
-                if _feasible(r, lat_bound) and (
-                    best["row"] is None
-                    or r["braking_distance_m"] < best["row"]["braking_distance_m"]
-                ):
-                    best.update(f=f, row=r, sched=np.array(s))
-            return fs
-
-        fw = consider([starts[k] for k in names_w], rows_w)
-        x0 = ev.to_coords(starts[names_w[int(np.argmin(fw))]])
         ref_min = min(r["braking_distance_m"] for r in refs.values())
-        gens = 0
-        runs: list[dict] = []
-        # the budget, then (while a reference controller is still shorter) up to `restarts`
-        # extensions of the same size; within each, CMA-ES restarts from the best point with
-        # half the step when it stops early
-        # `starts` independent runs of the budget from the warm start (other seeds), then the
-        # extensions
-        x_warm = ev.to_coords(best["sched"]) if best["sched"] is not None else x0
-        plan = [(0, k) for k in range(config.starts)]
-        plan += [(p, 0) for p in range(1, config.restarts + 1)]
-        for phase, start in plan:
-            if (
-                phase > 0
-                and best["row"] is not None
-                and best["row"]["braking_distance_m"] <= ref_min
-            ):
-                break
-            used = 0
-            sigma = config.sigma0 / (1 + phase)
-            first = True
-            while used + config.popsize <= config.budget:
-                if start > 0 and first:
-                    x0 = x_warm
-                elif best["sched"] is not None:
-                    x0 = ev.to_coords(best["sched"])
-                first = False
-                es = cma.CMAEvolutionStrategy(
-                    x0,
-                    sigma,
-                    {
-                        "popsize": config.popsize,
-                        "seed": 1 + int(config.seed) * 1009 + len(runs),
-                        "verbose": -9,
-                        "bounds": [list(ev.bounds[0]), list(ev.bounds[1])],
-                        "tolfun": 1e-4,
-                        "tolx": 1e-5,
-                    },
-                )
-                n0 = used
-                while used + config.popsize <= config.budget and not es.stop():
-                    xs = es.ask()
-                    scheds = [ev.to_schedule(x) for x in xs]
-                    fs = consider(scheds, ev.evaluate(scheds))
-                    es.tell(xs, fs)
-                    used += len(xs)
-                    gens += 1
-                    if log and gens % 20 == 0:
-                        b = best["row"]["braking_distance_m"] if best["row"] else math.nan
-                        log(f"  {cell.key}: generation {gens}, best feasible {b:.3f} m")
-                runs.append(
-                    {
-                        "phase": phase,
-                        "start": start,
-                        "sigma0": sigma,
-                        "evaluations": used - n0,
-                        "stop": sorted(es.stop()),
-                    }
-                )
-                sigma /= 2
+        gens, runs = _cma_runs(cma, ev, config, best, x0, ref_min, log, cell.key)
     finally:
         ev.close()
-    if best["row"] is None:
+    if best.row is None:
         raise ConfigError(f"{cell.key}: no feasible schedule found (budget {config.budget})")
-    row = best["row"]
-    entry = {
+    entry = _entry(cell, config, ev, best, refs, lat_bound)
+    entry.update(warm_starts=warm, evaluations=ev.episodes, warm_start_evaluations=n_warm,
+                 generations=gens, cma_runs=runs)  # fmt: skip
+    entry.update(_provenance(cell, config, t_wall, t_cpu))
+    longer = {
+        k: r["braking_distance_m"]
+        for k, r in refs.items()
+        if r["braking_distance_m"] < best.row["braking_distance_m"]
+    }
+    entry["below_all_references"] = not longer
+    if longer and require_below:
+        raise ConfigError(
+            f"{cell.key}: the ceiling found ({best.row['braking_distance_m']:.3f} m, budget "
+            f"{config.budget}) is longer than {', '.join(f'{k} {v:.3f} m' for k, v in longer.items())}: "
+            "the search is not done (give it more --budget)"
+        )
+    return entry
+
+
+def _entry(cell, config, ev: ScheduleEvaluator, best: _Best, refs: dict, lat_bound) -> dict:
+    """The table entry's result part: the ceiling, its episode, schedule and references."""
+    row = best.row
+    return {
         "cell": cell.key,
         "split": cell.split,
         "label": cell.label,
@@ -227,7 +266,7 @@ def compute_ceiling(
         "ideal_distance_m": ev.v0**2 / (2.0 * ev.mu * G),
         "schedule": {
             "speed_fraction_knots": [float(v) for v in ev.u_knots],
-            "slip_targets": [[float(v) for v in w] for w in best["sched"]],
+            "slip_targets": [[float(v) for v in w] for w in best.sched],
         },
         "references": {
             k: {
@@ -236,33 +275,22 @@ def compute_ceiling(
             }
             for k, r in refs.items()
         },
-        "warm_starts": warm,
-        "evaluations": ev.episodes,
-        "warm_start_evaluations": n_warm,
-        "generations": gens,
-        "cma_runs": runs,
+    }
+
+
+def _provenance(cell, config: CeilingConfig, t_wall: float, t_cpu: float) -> dict:
+    """The table entry's record of how it was computed: cost, settings, the cell's options."""
+    cfg = dataclasses.asdict(config)
+    cfg["warm_start"] = list(config.warm_start)
+    return {
         "wall_s": round(time.perf_counter() - t_wall, 2),
         "cpu_s": round(time.process_time() - t_cpu, 2),
-        "config": dataclasses.asdict(config),
+        "config": cfg,
         "env_kwargs": _jsonable({**cell.env_kwargs, **config.env_kwargs()}),
         "options": _jsonable(cell.options),
         "seed": cell.seed,
         "plant_id": _plant_id(),
     }
-    entry["config"]["warm_start"] = list(config.warm_start)
-    longer = {
-        k: r["braking_distance_m"]
-        for k, r in refs.items()
-        if r["braking_distance_m"] < row["braking_distance_m"]
-    }
-    entry["below_all_references"] = not longer
-    if longer and require_below:
-        raise ConfigError(
-            f"{cell.key}: the ceiling found ({row['braking_distance_m']:.3f} m, budget "
-            f"{config.budget}) is longer than {', '.join(f'{k} {v:.3f} m' for k, v in longer.items())}: "
-            "the search is not done (give it more --budget)"
-        )
-    return entry
 
 
 def refresh_references(entry: dict, cell: BenchCell | None = None) -> dict:
