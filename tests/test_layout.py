@@ -24,12 +24,11 @@ KERNEL_DECORATORS = {"njit", "jit", "entry", "vectorize", "guvectorize", "cfunc"
 
 #: modules over MODULE_LINES lines: path -> why
 LONG_MODULES = {
-    "agents/benchmark/run.py": "the benchmark CLI and its report: not split yet",
     "agents/benchmark/splits.py": "the benchmark's cell lists and the train distribution: not "
     "split yet",
 }
 LONG_FUNCTIONS = {
-    "agents/benchmark/run.py:markdown": "see LONG_MODULES (benchmark package)",
+    "agents/benchmark/report.py:markdown": "the report in one piece: not split yet",
     "agents/benchmark/splits.py:_test_out_specs": "one literal list of the 34 held-out cells",
 }
 
