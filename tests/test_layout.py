@@ -28,7 +28,6 @@ LONG_MODULES = {
     "split yet",
 }
 LONG_FUNCTIONS = {
-    "agents/benchmark/report.py:markdown": "the report in one piece: not split yet",
     "agents/benchmark/splits.py:_test_out_specs": "one literal list of the 34 held-out cells",
 }
 

@@ -46,6 +46,8 @@ def stats_for(rows: list[dict], splits: list[str]):
 
 
 def markdown(rows: list[dict], splits: list[str], stats, stats_note: str, command: str) -> str:
+    """``benchmark.md``: per split the aggregates (or why there are none), the goals, the
+    per-cell distances and scores, and the notes."""
     lines = [
         "# Benchmark",
         "",
@@ -59,74 +61,94 @@ def markdown(rows: list[dict], splits: list[str], stats, stats_note: str, comman
         srows = [r for r in rows if r["split"] == split]
         lines += [f"## {split}", ""]
         if stats is not None:
-            lines += [
-                "| policy | runs | cells | IQM [95 % CI] | mean [95 % CI] | P(better than Bosch) "
-                "[95 % CI] | note |",
-                "|---|---|---|---|---|---|---|",
-            ]
-            defined = [s for s in stats[split] if s.tasks]
-            if not defined:
-                lines[-2:] = ["Statistics: no cell with a defined normalised score."]
-            for s in defined:
-                note = s.note
-                if s.dropped_cells:
-                    note = (note + "; " if note else "") + (
-                        f"{len(s.dropped_cells)} cell(s) without a defined score left out"
-                    )
-                lines.append(
-                    f"| {s.policy} | {s.runs} | {s.tasks} | {_ci(s.iqm, s.iqm_ci)} | "
-                    f"{_ci(s.mean, s.mean_ci)} | {_ci(s.p_improve_bosch, s.p_improve_ci)} | "
-                    f"{note} |"
-                )
-            if any(s.profile for s in stats[split]):
-                lines += ["", f"Performance profiles: `profiles_{split}.png`.", ""]
-            else:
-                lines.append("")
+            lines += _stats_lines(stats[split], split)
         else:
             lines += [f"Statistics skipped: {stats_note}", ""]
         lines += goals_markdown(rows, split)
-        groups = list(dict.fromkeys(r["policy"] for r in srows))
-        cells = list(dict.fromkeys(r["cell"] for r in srows))
-        lines += [
-            "Braking distance [m] (mean over runs) / normalised score (mean over runs):",
-            "",
-            "| cell | kind | " + " | ".join(groups) + " |",
-            "|---|---|" + "---|" * len(groups),
-        ]
-        for c in cells:
-            kind = next(r["kind"] for r in srows if r["cell"] == c)
-            cols = []
-            for g in groups:
-                rs = [r for r in srows if r["cell"] == c and r["policy"] == g]
-                d = _nanmean([r["braking_distance_m"] for r in rs])
-                s = _nanmean([r["normalised_score"] for r in rs])
-                cols.append(f"{_fmt(d)} / {_fmt(s)}")
-            lines.append(f"| {c} | {kind} | " + " | ".join(cols) + " |")
-        notes: dict[str, list[str]] = {}
-        for r in srows:
-            if r["score_note"] and r["policy"] != "ceiling":
-                cs = notes.setdefault(r["score_note"], [])
-                if r["cell"] not in cs:
-                    cs.append(r["cell"])
-        beat = sorted({(r["policy"], r["cell"]) for r in srows if r["beats_ceiling"]})
-        if notes:
-            lines += ["", "Undefined scores:", ""]
-            for n, cs in notes.items():
-                where = ", ".join(cs) if len(cs) <= 4 else f"{len(cs)} cells"
-                lines.append(f"* {where}: {n}")
-        if beat:
-            lines += ["", "**Shorter than the ceiling** (its optimiser is not done there):", ""]
-            lines += [f"* {p} on {c}" for p, c in beat]
-        wide = sorted({(r["policy"], r["cell"]) for r in srows if r["shorter_but_wider"]})
-        if wide:
-            lines += [
-                "",
-                "Shorter than the ceiling but wider than its lateral bound (Bosch's deviation):",
-                "",
-            ]
-            lines += [f"* {p} on {c}" for p, c in wide]
+        lines += _cell_lines(srows)
+        lines += _note_lines(srows)
         lines.append("")
     return "\n".join(lines)
+
+
+def _stats_lines(stats: list, split: str) -> list[str]:
+    """The aggregates of one split's groups with their CIs (and the profiles' file)."""
+    lines = [
+        "| policy | runs | cells | IQM [95 % CI] | mean [95 % CI] | P(better than Bosch) "
+        "[95 % CI] | note |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    defined = [s for s in stats if s.tasks]
+    if not defined:
+        lines[-2:] = ["Statistics: no cell with a defined normalised score."]
+    for s in defined:
+        note = s.note
+        if s.dropped_cells:
+            note = (note + "; " if note else "") + (
+                f"{len(s.dropped_cells)} cell(s) without a defined score left out"
+            )
+        lines.append(
+            f"| {s.policy} | {s.runs} | {s.tasks} | {_ci(s.iqm, s.iqm_ci)} | "
+            f"{_ci(s.mean, s.mean_ci)} | {_ci(s.p_improve_bosch, s.p_improve_ci)} | "
+            f"{note} |"
+        )
+    if any(s.profile for s in stats):
+        lines += ["", f"Performance profiles: `profiles_{split}.png`.", ""]
+    else:
+        lines.append("")
+    return lines
+
+
+def _cell_lines(srows: list[dict]) -> list[str]:
+    """The per-cell table of one split: distance / score per group (means over runs)."""
+    groups = list(dict.fromkeys(r["policy"] for r in srows))
+    cells = list(dict.fromkeys(r["cell"] for r in srows))
+    lines = [
+        "Braking distance [m] (mean over runs) / normalised score (mean over runs):",
+        "",
+        "| cell | kind | " + " | ".join(groups) + " |",
+        "|---|---|" + "---|" * len(groups),
+    ]
+    for c in cells:
+        kind = next(r["kind"] for r in srows if r["cell"] == c)
+        cols = []
+        for g in groups:
+            rs = [r for r in srows if r["cell"] == c and r["policy"] == g]
+            d = _nanmean([r["braking_distance_m"] for r in rs])
+            s = _nanmean([r["normalised_score"] for r in rs])
+            cols.append(f"{_fmt(d)} / {_fmt(s)}")
+        lines.append(f"| {c} | {kind} | " + " | ".join(cols) + " |")
+    return lines
+
+
+def _note_lines(srows: list[dict]) -> list[str]:
+    """One split's notes: undefined scores, stops shorter than the ceiling (within and beyond
+    its lateral bound)."""
+    lines: list[str] = []
+    notes: dict[str, list[str]] = {}
+    for r in srows:
+        if r["score_note"] and r["policy"] != "ceiling":
+            cs = notes.setdefault(r["score_note"], [])
+            if r["cell"] not in cs:
+                cs.append(r["cell"])
+    beat = sorted({(r["policy"], r["cell"]) for r in srows if r["beats_ceiling"]})
+    if notes:
+        lines += ["", "Undefined scores:", ""]
+        for n, cs in notes.items():
+            where = ", ".join(cs) if len(cs) <= 4 else f"{len(cs)} cells"
+            lines.append(f"* {where}: {n}")
+    if beat:
+        lines += ["", "**Shorter than the ceiling** (its optimiser is not done there):", ""]
+        lines += [f"* {p} on {c}" for p, c in beat]
+    wide = sorted({(r["policy"], r["cell"]) for r in srows if r["shorter_but_wider"]})
+    if wide:
+        lines += [
+            "",
+            "Shorter than the ceiling but wider than its lateral bound (Bosch's deviation):",
+            "",
+        ]
+        lines += [f"* {p} on {c}" for p, c in wide]
+    return lines
 
 
 def _nanmean(vals) -> float:
