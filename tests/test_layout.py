@@ -24,11 +24,9 @@ KERNEL_DECORATORS = {"njit", "jit", "entry", "vectorize", "guvectorize", "cfunc"
 
 #: modules over MODULE_LINES lines: path -> why
 LONG_MODULES = {
-    "agents/benchmark/splits.py": "the benchmark's cell lists and the train distribution: not "
-    "split yet",
 }
 LONG_FUNCTIONS = {
-    "agents/benchmark/splits.py:_test_out_specs": "one literal list of the 34 held-out cells",
+    "agents/benchmark/held_out.py:_test_out_specs": "one literal list of the 34 held-out cells",
 }
 
 
