@@ -22,12 +22,10 @@ FUNCTION_LINES = 80
 #: decorators of the numba kernels (``numba.njit``, ``abs_gym.physics.jit.njit`` / ``entry``)
 KERNEL_DECORATORS = {"njit", "jit", "entry", "vectorize", "guvectorize", "cfunc"}
 
-#: modules over MODULE_LINES lines: path -> why
-LONG_MODULES = {
-}
-LONG_FUNCTIONS = {
-    "agents/benchmark/held_out.py:_test_out_specs": "one literal list of the 34 held-out cells",
-}
+#: modules over MODULE_LINES lines: path -> why (none left)
+LONG_MODULES: dict[str, str] = {}
+#: functions over FUNCTION_LINES lines: "path:qualified name" -> why (none left)
+LONG_FUNCTIONS: dict[str, str] = {}
 
 
 def _modules() -> list[Path]:
@@ -96,7 +94,9 @@ def test_the_measures_see_what_they_should():
     )
     found = dict(_functions(ast.parse(src)))
     assert "k" not in found and found["C.m"] == 86
-    assert long_functions()  # the allow-listed ones at least
+    kernels = [p for p in _modules() if _rel(p).startswith("abs_gym/physics/")]
+    assert any(len(p.read_text().splitlines()) > MODULE_LINES for p in kernels)
+    assert not any(_rel(p) in long_modules() for p in kernels)  # the kernels' folder: exempt
 
 
 def test_no_long_modules_outside_the_allow_list():

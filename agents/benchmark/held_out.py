@@ -32,9 +32,12 @@ def _vehicle_path(name: str) -> str:
     return str(config_path("vehicle", name))
 
 
-def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
-    """(kind, label, reset options, env kwargs) of the test_out cells, in order."""
-    specs: list[tuple[str, str, dict, dict]] = []
+#: a test_out cell's (kind, label, reset options, env kwargs)
+Spec = tuple[str, str, dict, dict]
+
+
+def _tyre_size_specs() -> list[Spec]:
+    specs: list[Spec] = []
     # tyre_size: the size variants of the default tyre (ECU calibration unchanged: the
     # package's own, as for every cell)
     for tir, size in zip(TEST_OUT_TYRE_FILES, ("205/60R15", "255/40R18"), strict=True):
@@ -48,6 +51,11 @@ def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
                     {"tyre": _tyre_path(tir)},
                 )
             )
+    return specs
+
+
+def _vehicle_specs() -> list[Spec]:
+    specs: list[Spec] = []
     # vehicle: the Ford Escort (CommonRoad vehicle1) with the default tyre
     for t, s, m in ((CM, "dry", "straight"), (MS, "wet", "straight"),
                     (SS, "snow", "straight"), (CM, "wet", "turn")):  # fmt: skip
@@ -59,6 +67,11 @@ def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
                 {"vehicle": _vehicle_path(TEST_OUT_VEHICLE_FILES[0])},
             )
         )
+    return specs
+
+
+def _mu_speed_specs() -> list[Spec]:
+    specs: list[Spec] = []
     # mu_speed: friction and initial speeds outside the train ranges
     ice = Surface.custom(0.15, name="ice mu 0.15")
     high = Surface.custom(1.1, name="mu 1.1")
@@ -74,6 +87,11 @@ def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
                 {},
             )
         )
+    return specs
+
+
+def _rough_road_specs() -> list[Spec]:
+    specs: list[Spec] = []
     # rough_road: ISO 8608 roads (a new profile per seed; the seed is fixed) with tone rings
     for t, s, m, road in ((CM, "dry", "straight", "C"), (MS, "wet", "turn", "C"),
                           (SS, "snow", "straight", "C"), (CM, "dry", "straight", "D")):  # fmt: skip
@@ -86,12 +104,22 @@ def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
                 {},
             )
         )  # fmt: skip
+    return specs
+
+
+def _r13h_specs() -> list[Spec]:
+    specs: list[Spec] = []
     # mu_jump, split_mu: the UN R13-H runs (their own friction maps and speeds)
     for t, run in ((CM, "mu_jump_high_low/jump_hl_40kmh"), (SS, "mu_jump_high_low/jump_hl_high_speed"),
                    (CM, "mu_jump_low_high")):  # fmt: skip
         specs.append(("mu_jump", f"{t}/{run}", {"tyre_model": t, "manoeuvre": run}, {}))
     for t in (CM, MS):
         specs.append(("split_mu", f"{t}/split_mu", {"tyre_model": t, "manoeuvre": "split_mu"}, {}))
+    return specs
+
+
+def _fault_specs() -> list[Spec]:
+    specs: list[Spec] = []
     # fault: sensor, valve and pump faults (docs/sensors.md)
     for t, s, fault in (
         (CM, "dry", {"kind": "sensor_dropout", "wheel": "FL", "t_start": 0.3}),
@@ -108,6 +136,11 @@ def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
                 {},
             )
         )
+    return specs
+
+
+def _ecu_radius_specs() -> list[Spec]:
+    specs: list[Spec] = []
     # tyre_size, continued (appended, so the seeds above stay): the 205/60R15 with the ECU kept
     # at the default tyre's rolling radius (0.334 m), a tyre change the ECU was not told about,
     # whatever calibration the package applies to the fitted tyre
@@ -124,6 +157,15 @@ def _test_out_specs() -> list[tuple[str, str, dict, dict]]:
             )
         )  # fmt: skip
     return specs
+
+
+def _test_out_specs() -> list[Spec]:
+    """(kind, label, reset options, env kwargs) of the test_out cells, in order (their index
+    is their seed's offset: a new cell is appended)."""
+    return [
+        *_tyre_size_specs(), *_vehicle_specs(), *_mu_speed_specs(), *_rough_road_specs(),
+        *_r13h_specs(), *_fault_specs(), *_ecu_radius_specs(),
+    ]  # fmt: skip
 
 
 def test_out_cells() -> list[BenchCell]:
