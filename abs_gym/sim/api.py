@@ -12,6 +12,7 @@ from abs_gym.sim.calibration import calibrated_controller
 from abs_gym.sim.r13h import R13H_SCENARIOS, run_r13h
 from abs_gym.sim.scenarios import SCENARIOS, get_scenario
 from abs_gym.sim.simulator import RUN_KEYS, SIM_KEYS, Simulator
+from abs_gym.sim.spec import RunSpec
 
 
 def simulate(scenario, tyre_model, surface=None, controller=None, **overrides):
@@ -56,6 +57,5 @@ def simulate(scenario, tyre_model, surface=None, controller=None, **overrides):
     record_every = sim_kw.pop("record_every", 1)
     sim = Simulator(**sim_kw)
     controller = calibrated_controller(controller, sim)
-    return sim.run(
-        scen, tyre_model, surface, controller, record_every=record_every, road=road, **run_kw
-    )
+    spec = RunSpec.of(tyre_model, surface, road)  # resolved once, passed down
+    return sim.run_spec(scen, spec, controller, record_every=record_every, **run_kw)

@@ -44,7 +44,7 @@ import numpy as np
 
 from abs_gym.errors import ConfigError, SimulationError
 from abs_gym.params.enums import TyreModel
-from abs_gym.params.road import FrictionMap, road_profile
+from abs_gym.params.road import FrictionMap
 from abs_gym.params.sensors import SensorParams, pack_row, parse_faults, resolve_sensor
 from abs_gym.params.surface import DEFAULT_FRICTION_SCALING
 from abs_gym.physics import state as S
@@ -67,8 +67,8 @@ from abs_gym.sim.simulator import (
     check_sensor_period,
     health_error,
     resolve_controller,
-    resolve_surface,
 )
+from abs_gym.sim.spec import RunSpec
 
 #: Fewest rows that run under ``prange`` (the one threshold of the serial/parallel choice, used
 #: by :meth:`VehicleBatch.step` and by the env's task kernel, ``abs_gym.envs.core``). A prange
@@ -162,12 +162,31 @@ class VehicleBatch:
         ``v0`` overrides the scenario speed; ``road`` the road profile (None flat, an ISO 8608
         class letter or a RoadProfile); ``sensor`` (None: the batch's), ``faults`` (FaultSpecs,
         onsets after the brake application) and ``rng`` (the tone ring's noise draws; None:
-        fixed phases). Takes effect at the next :meth:`reset` of the row."""
+        fixed phases). Takes effect at the next :meth:`reset` of the row. The tyre model,
+        surface and road are resolved here, once (:meth:`configure_spec`)."""
         scen = get_scenario(scenario)
         if v0 is not None:
             scen = scen.replace(v0=float(v0))
-        surface = resolve_surface(surface)
-        rs = self.sim.row_settings(scen, tyre_model, surface, abs_on, cmd_mode)
+        self.configure_spec(
+            row, scen, RunSpec.of(tyre_model, surface, road), abs_on=abs_on, cmd_mode=cmd_mode,
+            sensor=sensor, faults=faults, rng=rng,
+        )  # fmt: skip
+
+    def configure_spec(
+        self,
+        row: int,
+        scen: Scenario,
+        spec: RunSpec,
+        abs_on: bool = False,
+        cmd_mode: int = 0,
+        sensor=None,
+        faults=None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        """:meth:`configure` with a Scenario (its initial speed final) and the resolved tyre
+        model, surface and road of ``spec`` (:class:`~abs_gym.sim.spec.RunSpec`)."""
+        surface = spec.surface
+        rs = self.sim.row_settings_of(scen, spec, abs_on, cmd_mode)
         sens = self.sensor if sensor is None else resolve_sensor(sensor)
         if sens is not self.sensor:
             check_sensor_period(sens, self.dt)
@@ -175,11 +194,11 @@ class VehicleBatch:
         self.QS[row] = pack_row(sens, fl, scen.t_brake, rng)
         self._sensors[row] = sens
         self._faults[row] = fl
-        prof = road_profile(road)
+        prof = spec.road
         check_road_speed(prof, self.sim.vehicle, scen.v0, f"row {row}")
         key = (surface if isinstance(surface, FrictionMap) else None, prof)
         if key != self._road_key[row] or key == (None, None):
-            packed = self.sim.road(surface, prof)
+            packed = self.sim.road_of(spec)
             if packed.size > self.ROAD.shape[1]:
                 wider = np.zeros((self.n, packed.size))
                 wider[:, : self.ROAD.shape[1]] = self.ROAD

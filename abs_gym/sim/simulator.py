@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -41,14 +40,13 @@ from abs_gym.errors import ConfigError
 from abs_gym.params import loading
 from abs_gym.params.brakes import BrakeParams, default_brakes
 from abs_gym.params.enums import TyreModel
-from abs_gym.params.road import FrictionMap, load_friction_map, pack_road, road_profile
+from abs_gym.params.road import FrictionMap, pack_road, road_profile
 from abs_gym.params.sensors import pack_row, parse_faults, resolve_sensor
 from abs_gym.params.surface import (
     DEFAULT_FRICTION_SCALING,
     Surface,
     check_friction_scaling,
     friction_scale,
-    load_surface,
     packed_for_scaling,
 )
 from abs_gym.params.tir import default_tyre
@@ -62,6 +60,7 @@ from abs_gym.sim.health import health_error
 from abs_gym.sim.metrics import compute_metrics
 from abs_gym.sim.ride import check_road_speed
 from abs_gym.sim.scenarios import Scenario, get_scenario
+from abs_gym.sim.spec import RunSpec, resolve_surface
 from abs_gym.sim.traces import (
     TRACE_SLOTS,
     add_road_traces,
@@ -79,26 +78,6 @@ RUN_KEYS = ("sensor", "faults", "seed")
 
 
 # ---- resolution of user inputs -------------------------------------------------------------
-
-
-def resolve_surface(surface) -> Surface | FrictionMap:
-    """A Surface (name, YAML path or Surface) or a non-uniform FrictionMap; a uniform
-    FrictionMap becomes the Surface of its mu (the same uniform path)."""
-    if isinstance(surface, Surface):
-        return surface
-    if isinstance(surface, FrictionMap):
-        if surface.kind == "uniform":
-            return Surface(name=surface.name, mu=surface.mu_a, note="uniform friction map")
-        return surface
-    if isinstance(surface, (str, Path)):
-        p = Path(surface)
-        if p.suffix in (".yaml", ".yml") and p.is_file() and "kind" in loading.read_yaml(p):
-            return resolve_surface(load_friction_map(p))  # a friction map file
-        return load_surface(surface)
-    raise ConfigError(
-        f"surface must be 'dry', 'wet', 'snow', a YAML path, a Surface or a FrictionMap, "
-        f"got {surface!r}"
-    )
 
 
 def resolve_controller(controller):
@@ -254,8 +233,16 @@ class Simulator:
     def row_settings(
         self, scenario: Scenario, tyre_model, surface, abs_on: bool, cmd_mode: int = 0
     ) -> np.ndarray:
-        model = TyreModel.parse(tyre_model)
-        surface = resolve_surface(surface)
+        """The row settings of ``scenario`` with the user's tyre model and surface (resolved
+        here: :meth:`row_settings_of` with their :class:`RunSpec`)."""
+        return self.row_settings_of(scenario, RunSpec.of(tyre_model, surface), abs_on, cmd_mode)
+
+    def row_settings_of(
+        self, scenario: Scenario, spec: RunSpec, abs_on: bool, cmd_mode: int = 0
+    ) -> np.ndarray:
+        """The per-row settings array (``state.RS_*``) of ``scenario`` with the resolved tyre
+        model and surface of ``spec`` (its road is not read)."""
+        model, surface = spec.tyre_model, spec.surface
         if cmd_mode not in (0, 1):
             raise ConfigError(f"cmd_mode must be 0 (valve) or 1 (continuous), got {cmd_mode!r}")
         rs = np.zeros(S.RS_N)
@@ -285,9 +272,14 @@ class Simulator:
     def road(self, surface, profile=None, n_profile: int | None = None) -> np.ndarray:
         """The packed ``road`` array of the kernels for ``surface`` (a FrictionMap: its regions'
         per-wheel multipliers; a Surface: kind none) and ``profile`` (None, a class letter or a
-        RoadProfile; :func:`abs_gym.params.road.road_profile`)."""
-        surface = resolve_surface(surface)
-        prof = road_profile(profile)
+        RoadProfile; :func:`abs_gym.params.road.road_profile`), resolved here."""
+        return self._packed_road(resolve_surface(surface), road_profile(profile), n_profile)
+
+    def road_of(self, spec: RunSpec, n_profile: int | None = None) -> np.ndarray:
+        """The packed ``road`` array of the resolved surface and road of ``spec``."""
+        return self._packed_road(spec.surface, spec.road, n_profile)
+
+    def _packed_road(self, surface, prof, n_profile: int | None) -> np.ndarray:
         if isinstance(surface, FrictionMap):
             mult = [self.friction(mu) for mu in surface.regions]
             return pack_road(surface, mult, prof, n_profile)
@@ -322,20 +314,39 @@ class Simulator:
         path or a :class:`~abs_gym.params.sensors.SensorParams`); ``faults``: a
         :class:`~abs_gym.params.sensors.FaultSpec`, its mapping or a list of them (onsets after
         the brake application); ``seed``: the tone ring's noise draws (phases, pitch errors).
+        The tyre model, surface and road are resolved here, once (:meth:`run_spec`).
         """
-        scenario = get_scenario(scenario)
-        model = TyreModel.parse(tyre_model)
-        surface = resolve_surface(surface)
-        prof = road_profile(road)
-        check_road_speed(prof, self.vehicle, scenario.v0, scenario.name)
-        road_arr = self.road(surface, prof)
+        return self.run_spec(
+            get_scenario(scenario), RunSpec.of(tyre_model, surface, road), controller,
+            record_every=record_every, keep_states=keep_states, commands=commands,
+            driver=driver, sensor=sensor, faults=faults, seed=seed,
+        )  # fmt: skip
+
+    def run_spec(
+        self,
+        scenario: Scenario,
+        spec: RunSpec,
+        controller=None,
+        record_every: int = 1,
+        keep_states: bool = False,
+        commands=None,
+        driver=None,
+        sensor=None,
+        faults=None,
+        seed: int | None = None,
+    ) -> Result:
+        """:meth:`run` of a Scenario with the resolved tyre model, surface and road of
+        ``spec`` (:class:`~abs_gym.sim.spec.RunSpec`; the other arguments as :meth:`run`)."""
+        model, surface = spec.tyre_model, spec.surface
+        check_road_speed(spec.road, self.vehicle, scenario.v0, scenario.name)
+        road_arr = self.road_of(spec)
         abs_on, qa, cname = resolve_controller(controller)
         if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
             raise ConfigError(f"record_every must be a positive int, got {record_every!r}")
         if abs_on:
             check_ecu_period(qa, self.dt)
         sens, fl, qs = self._sensor_row(sensor, faults, seed, scenario.t_brake)
-        rs = self.row_settings(scenario, model, surface, abs_on)
+        rs = self.row_settings_of(scenario, spec, abs_on)
         x = np.zeros(S.N_STATE)
         init_state(x, rs, self.pv, self.p, self.q, qa, qs, scenario.v0)
         st, sv = scenario.steer_program()
@@ -445,6 +456,7 @@ __all__ = [
     "SIM_KEYS",
     "TRACE_SLOTS",
     "Result",
+    "RunSpec",
     "Simulator",
     "add_road_traces",
     "check_ecu_period",

@@ -11,6 +11,7 @@ from abs_gym.physics.magic_formula import mf_unloaded_radius
 from abs_gym.sim.r13h.config import BAR, K_LOCK_SPEED, RECORD_EVERY, T_BRAKE, R13HConfig
 from abs_gym.sim.r13h.measures import longest_lock, speed_fall_time
 from abs_gym.sim.r13h.runs import _scenario
+from abs_gym.sim.spec import RunSpec
 from abs_gym.units import KMH, G
 
 
@@ -49,14 +50,14 @@ def axle_braking_rate(sim, model, mu: float, axle: str, p_max: float) -> dict:
     pressure sweep (5 bar steps, then bisection of the lock boundary to 0.1 bar)."""
     cmd = [1.0, 1.0, -1.0, -1.0] if axle == "front" else [-1.0, -1.0, 1.0, 1.0]
     wheels = (0, 1) if axle == "front" else (2, 3)
-    surface = FrictionMap.uniform(mu)
+    spec = RunSpec.of(model, FrictionMap.uniform(mu))  # the sweep's runs share it
     runs = 0
 
     def z_of(p):
         nonlocal runs
         runs += 1
         scen = _scenario(f"k_{axle}", 50.0 * KMH, p, R13HConfig(), 19.0 * KMH, t_max=60.0)
-        res = sim.run(scen, model, surface, None, record_every=RECORD_EVERY, commands=cmd)
+        res = sim.run_spec(scen, spec, None, record_every=RECORD_EVERY, commands=cmd)
         tr = res.traces
         locked = longest_lock(tr, wheels, K_LOCK_SPEED) > 0.0
         t = speed_fall_time(tr, 40.0 * KMH, 20.0 * KMH, T_BRAKE)

@@ -37,6 +37,7 @@ from abs_gym.sim.r13h.measures import (
 from abs_gym.sim.r13h.runs import run_specs
 from abs_gym.sim.scenarios import Scenario
 from abs_gym.sim.simulator import Simulator, resolve_controller
+from abs_gym.sim.spec import RunSpec, resolve_surface
 from abs_gym.sim.traces import contact_points
 from abs_gym.units import KMH, G
 
@@ -75,7 +76,7 @@ class _RunnerResult:
 class _Ctx:
     def __init__(self, sim, model, controller, cfg, name, runner=None):
         self.sim = sim
-        self.model = TyreModel.parse(model)
+        self.model = TyreModel.parse(model)  # once: each run takes it with its own surface
         self.controller = controller
         self.abs_on, _, self.cname = resolve_controller(controller)
         if runner is not None:
@@ -97,9 +98,9 @@ class _Ctx:
 
     def run(self, label, scen, surface, driver=None):
         if self.runner is None:
-            res = self.sim.run(
-                scen, self.model, surface, self.controller, record_every=RECORD_EVERY,
-                driver=driver, **self.run_kw,
+            res = self.sim.run_spec(
+                scen, RunSpec(self.model, resolve_surface(surface)), self.controller,
+                record_every=RECORD_EVERY, driver=driver, **self.run_kw,
             )  # fmt: skip
         else:
             traces = self.runner(self.name, label, scen, surface, driver, **self.run_kw)
