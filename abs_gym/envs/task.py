@@ -3,7 +3,8 @@
 Everything the task kernel (:mod:`abs_gym.envs.kernel`) reads from its constant array ``cst``:
 the action mode and its inner loops, the episode end, the reward weights and the ECU's own
 signal processing (wheel-acceleration filter, rolling radius, speed estimators). Built and
-validated once by :class:`~abs_gym.envs.core.BrakingCore` from its keyword arguments;
+validated once by :class:`~abs_gym.envs.core.BrakingCore` from its options
+(:meth:`abs_gym.envs.config.CoreConfig.task`);
 :meth:`TaskParams.pack` writes every slot by name (``kernel.C_*``). The ECU part comes from
 the env's :class:`~abs_gym.params.sensors.SensorParams`, not from the Bosch ABS configuration.
 """
