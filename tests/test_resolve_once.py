@@ -57,6 +57,17 @@ def test_simulate_resolves_once(calls, surface, road):
     assert dict(calls) == ONCE
 
 
+def test_an_r13h_test_parses_its_tyre_model_once(calls):
+    """An R13-H test fixes its own surfaces (each run resolves its friction map); the tyre
+    model is parsed once for all its runs and adhesion sweeps."""
+    from abs_gym.sim.r13h import clear_cache
+
+    clear_cache()  # the Appendix 2 sweeps run again
+    res = simulate("split_mu", "contact_mass", controller="bosch")
+    assert res.metrics["k_H"] > 0
+    assert calls["TyreModel.parse"] == 1 and calls["road_profile"] == 0
+
+
 def test_simulator_run_and_batch_configure_resolve_once(calls):
     sim = Simulator()
     sim.run(get_scenario("straight", v0=8.0), "modified_string", "snow")

@@ -11,7 +11,7 @@ from abs_gym.physics.magic_formula import mf_unloaded_radius
 from abs_gym.sim.r13h.config import BAR, K_LOCK_SPEED, RECORD_EVERY, T_BRAKE, R13HConfig
 from abs_gym.sim.r13h.measures import longest_lock, speed_fall_time
 from abs_gym.sim.r13h.runs import _scenario
-from abs_gym.sim.spec import RunSpec
+from abs_gym.sim.spec import RunSpec, resolve_surface
 from abs_gym.units import KMH, G
 
 
@@ -48,9 +48,14 @@ def axle_braking_rate(sim, model, mu: float, axle: str, p_max: float) -> dict:
     """Appendix 2: the largest braking rate z_m = 0.566 / t(40 -> 20 km/h) with only ``axle``
     ("front" / "rear") braked, without ABS and without wheel lock above 20 km/h, found by a
     pressure sweep (5 bar steps, then bisection of the lock boundary to 0.1 bar)."""
+    return _axle_rate(sim, RunSpec.of(model, FrictionMap.uniform(mu)), axle, p_max)
+
+
+def _axle_rate(sim, spec: RunSpec, axle: str, p_max: float) -> dict:
+    """:func:`axle_braking_rate` on the resolved uniform surface of ``spec`` (every run of
+    the sweep takes it)."""
     cmd = [1.0, 1.0, -1.0, -1.0] if axle == "front" else [-1.0, -1.0, 1.0, 1.0]
     wheels = (0, 1) if axle == "front" else (2, 3)
-    spec = RunSpec.of(model, FrictionMap.uniform(mu))  # the sweep's runs share it
     runs = 0
 
     def z_of(p):
@@ -91,14 +96,19 @@ def adhesion_coefficients(sim, model, mu: float, p_max: float = 150.0 * BAR) -> 
     """Appendix 2: k_f, k_r of a surface of peak friction ``mu`` (cached per car and tyre
     model). k_f = (z_m P g - 0.015 F_r) / (F_f + h/E z_m P g), k_r = (z_m P g - 0.015 F_f) /
     (F_r - h/E z_m P g); ``k``: the surface's coefficient, (k_f F_f + k_r F_r) / (P g)."""
-    model = TyreModel.parse(model)
+    return adhesion_of(sim, TyreModel.parse(model), mu, p_max)
+
+
+def adhesion_of(sim, model: TyreModel, mu: float, p_max: float = 150.0 * BAR) -> dict:
+    """:func:`adhesion_coefficients` of a parsed tyre model (the R13-H tests': parsed once)."""
     key = (_sim_key(sim), model, float(mu), float(p_max))
     if key in _K_CACHE:
         return _K_CACHE[key]
     vn = _vehicle_numbers(sim)
     P, F_f, F_r, h, E = vn["P"], vn["F_f"], vn["F_r"], vn["h"], vn["E"]
-    fr = axle_braking_rate(sim, model, mu, "front", p_max)
-    rr = axle_braking_rate(sim, model, mu, "rear", p_max)
+    spec = RunSpec(model, resolve_surface(FrictionMap.uniform(mu)))
+    fr = _axle_rate(sim, spec, "front", p_max)
+    rr = _axle_rate(sim, spec, "rear", p_max)
     zf, zr = fr["z_m"], rr["z_m"]
     k_f = (zf * P * G - 0.015 * F_r) / (F_f + h / E * zf * P * G)
     k_r = (zr * P * G - 0.015 * F_f) / (F_r - h / E * zr * P * G)

@@ -15,7 +15,7 @@ from abs_gym.params.loading import closest
 from abs_gym.sim.calibration import calibrated_controller
 from abs_gym.sim.driver import LaneKeepingDriver
 from abs_gym.sim.metrics import compute_metrics
-from abs_gym.sim.r13h.adhesion import adhesion_coefficients
+from abs_gym.sim.r13h.adhesion import adhesion_of
 from abs_gym.sim.r13h.config import (
     LOCK_SPEED,
     LOCK_TIME,
@@ -112,8 +112,8 @@ class _Ctx:
         """k_H, k_L of the two test surfaces and the surface conditions of 5.3.2-5.3.4: the
         test's preconditions (properties of the surfaces, met or not whatever the controller),
         reported apart from its criteria."""
-        kh = adhesion_coefficients(self.sim, self.model, self.cfg.mu_high)["k"]
-        kl = adhesion_coefficients(self.sim, self.model, self.cfg.mu_low)["k"]
+        kh = adhesion_of(self.sim, self.model, self.cfg.mu_high)["k"]
+        kl = adhesion_of(self.sim, self.model, self.cfg.mu_low)["k"]
         self.metrics["k_H"] = kh
         self.metrics["k_L"] = kl
         self.preconditions.append(Criterion("k_H", float(kh), ">=", 0.5, clause))
@@ -135,7 +135,7 @@ def _adhesion_utilisation(c: _Ctx) -> None:
     cfg = c.cfg
     specs = c.specs("adhesion_utilisation")
     for label, mu in (("high", cfg.mu_high), ("low", cfg.mu_low)):
-        ad = adhesion_coefficients(c.sim, c.model, mu)
+        ad = adhesion_of(c.sim, c.model, mu)
         res = c.run(f"z_AL_{label}", *specs[f"z_AL_{label}"])
         t = speed_fall_time(res.traces, 45.0 * KMH, 15.0 * KMH, T_BRAKE)
         z_al = 0.849 / t if math.isfinite(t) and t > 0 else 0.0
