@@ -147,13 +147,48 @@ def markdown(entries: list[dict], short: bool = False) -> str:
     return "\n".join(lines)
 
 
+#: the one-run policies whose rows a fresh clone must give again (tests/test_leaderboard_rows.py)
+DETERMINISTIC = ("bosch", "no_abs", "ideal_slip", "ppo_slip_published", "ppo_slip_robust")
+ROW_FIELDS = (
+    "policy", "split", "cell", "braking_distance_m", "ceiling_distance_m", "bosch_distance_m",
+    "normalised_score", "lateral_deviation_m",
+)  # fmt: skip
+
+
+def deterministic_rows(folder: Path) -> list[dict]:
+    """The rows of :data:`DETERMINISTIC` in ``folder/benchmark.json``, :data:`ROW_FIELDS` only
+    (NaN scores as null)."""
+    rows, _ = _load(folder)
+    out = []
+    for r in rows:
+        if r["policy"] in DETERMINISTIC:
+            d = {k: r.get(k) for k in ROW_FIELDS}
+            if isinstance(d["normalised_score"], float) and math.isnan(d["normalised_score"]):
+                d["normalised_score"] = None
+            out.append(d)
+    missing = set(DETERMINISTIC) - {r["policy"] for r in out}
+    if missing:
+        raise SystemExit(f"{folder}: no rows for {sorted(missing)}")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m studies.leaderboard", description=__doc__.split("\n\n")[0]
     )
     ap.add_argument("folder", type=Path, help="an output folder of python -m agents.benchmark")
     ap.add_argument("--short", action="store_true", help="the README's table (IQM per split)")
+    ap.add_argument(
+        "--deterministic-rows",
+        type=Path,
+        default=None,
+        metavar="JSON",
+        help="also write the one-run policies' rows to JSON (the leaderboard's reproduction test)",
+    )
     args = ap.parse_args(argv)
+    if args.deterministic_rows is not None:
+        rows = deterministic_rows(args.folder)
+        args.deterministic_rows.write_text(json.dumps(rows, indent=0) + "\n")
     print(markdown(group_table(args.folder), short=args.short))
     return 0
 
