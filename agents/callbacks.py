@@ -10,10 +10,11 @@ from pathlib import Path
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 from agents.config import TrainConfig
-from agents.evaluate import SB3Policy, benchmark_suite, evaluate_policy, summarise
+from agents.evaluate import SB3Policy, evaluate_policy, summarise
 from agents.policy_io import find_policy_io
 from agents.run_files import save_model
 from agents.scores import CRITERION_KEYS, entry_score, validation_scores
+from agents.validation import episode_pairs, group_vs_bosch, validation_suite
 
 
 class BoschEvalCallback(BaseCallback):
@@ -23,6 +24,13 @@ class BoschEvalCallback(BaseCallback):
     ``best/`` when the score of ``eval.criterion`` improves (the total distance ratio, or the
     worst cell's ratio: :func:`validation_scores`; the best value survives ``--resume``).
     Each evaluation appends its per-cell ratios to ``eval_history.jsonl``.
+
+    The validation episodes are :func:`agents.validation.validation_suite`'s (``eval.plants``:
+    the default plant, or spread over the training plants and roads); with ``eval.plants:
+    train`` each entry (of ``eval_history.jsonl`` and ``best/eval.json``) also holds
+    ``plants`` (the option), ``episodes`` (every episode's cell, seed, plant and road with
+    the learned and Bosch distances: :func:`agents.validation.episode_pairs`),
+    ``plants_vs_bosch`` and ``roads_vs_bosch`` (summed distance ratio per plant and road).
 
     With an ``evaluator`` (:class:`agents.background.BackgroundEvaluator`, ``eval.background``)
     the model is saved as a snapshot (``eval_snapshots/<N>_steps/``, the files of ``best/``)
@@ -40,13 +48,9 @@ class BoschEvalCallback(BaseCallback):
         self.best = float("inf")
         if self.best_file.exists():
             self.best = entry_score(json.loads(self.best_file.read_text()))
-        self.suite = benchmark_suite(
-            episodes=cfg.eval.episodes,
-            surfaces=cfg.eval.surfaces,
-            manoeuvres=cfg.eval.manoeuvres,
-            seed=cfg.eval.seed,
-        )
+        self.suite = validation_suite(cfg.eval, cfg.env)
         self.bosch = None
+        self._bosch_episodes: list[dict] = []  # Bosch's per-episode rows (of self.suite)
         self.next_eval = cfg.eval.freq
         self.history: list[dict] = []
         self.evaluator = evaluator
@@ -84,6 +88,7 @@ class BoschEvalCallback(BaseCallback):
                 rows = self._bosch_future.result()
             else:
                 rows = evaluate_policy("bosch", self.suite, env_kwargs=self._bosch_kwargs())
+            self._bosch_episodes = list(rows)
             self.bosch = summarise(rows)
         return self.bosch
 
@@ -109,6 +114,7 @@ class BoschEvalCallback(BaseCallback):
 
     def _record(self, n: int, rows: list[dict], snapshot: Path | None) -> None:
         cfg = self.cfg
+        episodes = list(rows)
         rows = summarise(rows)
         sc = validation_scores(rows, self._bosch_rows())
         ratio = sc["distance_vs_bosch"]
@@ -130,6 +136,12 @@ class BoschEvalCallback(BaseCallback):
             "lateral_vs_bosch": sc["lateral_vs_bosch"],
             "cells_missing_goals": sc["cells_missing_goals"],
         }
+        if cfg.eval.plants != "default":
+            pairs = episode_pairs(episodes, self._bosch_episodes)
+            entry["plants"] = cfg.eval.plants
+            entry["plants_vs_bosch"] = group_vs_bosch(pairs, "plant")
+            entry["roads_vs_bosch"] = group_vs_bosch(pairs, "road")
+            entry["episodes"] = pairs
         self.history.append(entry)
         with open(self.run_dir / "eval_history.jsonl", "a") as f:
             f.write(json.dumps(entry) + "\n")

@@ -25,13 +25,19 @@ MANOEUVRES = ("straight", "turn")
 @dataclasses.dataclass(frozen=True)
 class Case:
     """One episode of a suite. ``options``: the reset options (None: tyre model, surface and
-    manoeuvre as given); with options, ``surface`` / ``manoeuvre`` are labels for the tables."""
+    manoeuvre as given); with options, ``surface`` / ``manoeuvre`` are labels for the tables.
+    ``plant``: the env constructor options of the episode's plant
+    (:data:`abs_gym.envs.mixture.PLANT_KEYS`: tyre file, vehicle, sensor, ...; None: the
+    evaluation env's own plant), named ``plant_name`` in the score rows (the validation
+    episodes on the training plants: :mod:`agents.validation`)."""
 
     tyre_model: str
     surface: str
     manoeuvre: str
     seed: int
     options: dict | None = dataclasses.field(default=None, compare=False, hash=False)
+    plant: dict | None = dataclasses.field(default=None, compare=False, hash=False)
+    plant_name: str = ""
 
     def reset_options(self) -> dict:
         if self.options is not None:

@@ -124,8 +124,15 @@ class EvalConfig:
     #: run the evaluations (and the final table's Bosch and oracle rows) in a second process
     #: while training goes on (:mod:`agents.background`); the same rows
     background: bool = False
+    #: the plants and roads of the validation episodes: "default" = the default plant (tyre
+    #: file, car, ideal sensors) on a flat road; "train" = spread over the config's own
+    #: env.plants and env.extra.road, as many episodes (agents.validation)
+    plants: str = "default"
 
     def __post_init__(self):
+        from agents.validation import check_eval_plants
+
+        check_eval_plants(self.plants)
         if not isinstance(self.background, bool):
             raise ConfigError(f"eval.background must be true or false, got {self.background!r}")
         if self.freq <= 0 or self.episodes <= 0:
@@ -260,6 +267,10 @@ class TrainConfig:
         for name in ("total_timesteps", "n_envs", "checkpoint_freq"):
             if int(getattr(self, name)) <= 0:
                 raise ConfigError(f"{name} must be a positive integer")
+        if self.eval.plants == "train":
+            from agents.validation import train_roads
+
+            train_roads(self.env)  # the roads the validation episodes draw from, checked now
 
     @property
     def io(self) -> PolicyIO:

@@ -163,15 +163,29 @@ def run_episode(env, policy, case: Case, on_step=None) -> dict[str, Any]:
     row["mean_return"] = ret
     row["episode_steps"] = steps
     row["numerical_failure"] = bool(info.get("numerical_failure", False))
+    if case.plant is not None:  # an episode on a plant of its own: which plant and road
+        row["plant"] = case.plant_name
+        row["road"] = str(info.get("road", "flat"))
     return row
 
 
 def evaluate_policy(
     policy: Any, suite: Iterable[Case], env_kwargs: dict | None = None, progress: bool = False
 ) -> list[dict]:
-    """Run ``policy`` on every case of ``suite``; one row per episode."""
+    """Run ``policy`` on every case of ``suite``; one row per episode, in the suite's order.
+
+    A case with a ``plant`` (:class:`Case`) runs in an env built with that plant's options on
+    top of ``env_kwargs`` (one env per plant, built at its first case); the other cases share
+    one env of ``env_kwargs``."""
     pol = resolve_policy(policy)
-    env = make_eval_env(pol, env_kwargs)
+    envs: dict[str, Any] = {}
+
+    def env_of(case: Case):
+        key = "" if case.plant is None else repr(sorted(case.plant.items()))
+        if key not in envs:
+            envs[key] = make_eval_env(pol, {**(env_kwargs or {}), **(case.plant or {})})
+        return envs[key]
+
     rows = []
     cases = list(suite)
     it = cases
@@ -179,9 +193,10 @@ def evaluate_policy(
         it = tqdm(cases, desc=f"evaluating {getattr(pol, 'name', 'policy')}", unit="ep")
     try:
         for case in it:
-            rows.append(run_episode(env, pol, case))
+            rows.append(run_episode(env_of(case), pol, case))
     finally:
-        env.close()
+        for env in envs.values():
+            env.close()
     return rows
 
 

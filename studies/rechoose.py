@@ -4,8 +4,9 @@
 
 For each run folder of ``train.py`` (or a sweep trial's ``run/``): every checkpoint in
 ``checkpoints/`` (model + VecNormalize statistics) is evaluated on the run's own validation
-episodes (``eval`` of its ``config.yaml``: seed, surfaces, manoeuvres, speed range; ``--episodes``
-per cell overrides ``eval.episodes``) against Bosch on the same episodes; the checkpoint with the
+episodes (``eval`` of its ``config.yaml``: seed, surfaces, manoeuvres, speed range, plants:
+:func:`agents.validation.validation_suite`; ``--episodes`` per cell overrides
+``eval.episodes``) against Bosch on the same episodes; the checkpoint with the
 lowest score of ``--criterion`` (:data:`agents.scores.CRITERION_KEYS`: ``total`` = summed distance
 learned / Bosch, ``worst_cell`` = the largest per-cell ratio) is then scored on the benchmark's
 test episodes (seed 1000, 70 km/h, straight and turn) against Bosch: cells no longer than Bosch,
@@ -26,6 +27,7 @@ from agents.evaluate import benchmark_suite, evaluate_policy, summarise
 from agents.policy_io import load_policy_io
 from agents.sb3_policy import SB3Policy, load_model, load_vecnormalize
 from agents.scores import CRITERION_KEYS, validation_scores
+from agents.validation import validation_suite
 
 
 def _checkpoints(run: Path) -> list[int]:
@@ -73,9 +75,7 @@ def rechoose(run: Path, criterion: str, episodes: int | None = None) -> dict:
     cfg = load_train_config(run / "config.yaml")
     ev = cfg.eval if episodes is None else dataclasses.replace(cfg.eval, episodes=episodes)
     io = load_policy_io(run / "checkpoints" / "policy_io.json")
-    suite = benchmark_suite(
-        episodes=ev.episodes, surfaces=ev.surfaces, manoeuvres=ev.manoeuvres, seed=ev.seed
-    )
+    suite = validation_suite(ev, cfg.env)  # its plants and roads too (eval.plants)
     ekw = ev.env_kwargs()
     bosch = summarise(evaluate_policy("bosch", suite, env_kwargs={"action_mode": "valve", **ekw}))
     hist = []

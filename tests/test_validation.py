@@ -1,0 +1,231 @@
+"""``eval.plants`` (agents.validation): the validation episodes on the default plant (the
+default, as before the option) or spread over the config's training plants and roads, with the
+Bosch reference on the very same episodes; the run files record each episode's plant and road."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from types import SimpleNamespace
+
+import pytest
+
+from abs_gym.errors import ConfigError
+from agents.cases import benchmark_suite
+from agents.config import load_train_config
+from agents.evaluate import evaluate_policy, make_eval_env, resolve_policy, run_episode
+from agents.validation import train_plants, validation_suite
+
+ROBUST = "configs/train/robust.yaml"
+VALPLANTS = "configs/train/robust_valplants.yaml"
+
+#: a small config: two plants (the default, a smaller tyre with tone rings), flat and A roads
+SMALL_YAML = """
+algo: ppo
+total_timesteps: 2048
+n_envs: 4
+env:
+  action_mode: slip_target
+  tyre_model: stretched_string
+  surface: dry
+  manoeuvre: straight
+  speed_range_kmh: [15, 20]
+  plants:
+    - {}
+    - {tyre: tyre/pac2002_185_65R15.tir, sensor: tone_ring}
+  extra:
+    decision_period: 0.01
+    road: [flat, A]
+eval:
+  freq: 1024
+  episodes: 2
+  surfaces: [dry]
+  manoeuvres: [straight]
+  speed_kmh: [15, 20]
+  plants: PLANTS
+"""
+
+
+def _small(tmp_path, plants="train", extra=""):
+    p = tmp_path / "small.yaml"
+    p.write_text(SMALL_YAML.replace("PLANTS", plants) + extra)
+    return load_train_config(p)
+
+
+def test_off_is_the_default_plant_suite():
+    """The default (``plants: default``): the suite is benchmark_suite's, case for case, with
+    no plant, no reset options, and the rows carry no plant or road (as before the option)."""
+    cfg = load_train_config(ROBUST)
+    assert cfg.eval.plants == "default"
+    ev = cfg.eval
+    suite = validation_suite(ev, cfg.env)
+    ref = benchmark_suite(
+        episodes=ev.episodes, surfaces=ev.surfaces, manoeuvres=ev.manoeuvres, seed=ev.seed
+    )
+    assert suite == ref
+    assert all(c.plant is None and c.options is None and c.plant_name == "" for c in suite)
+    (row,) = evaluate_policy("no_abs", suite[:1], env_kwargs={"speed": 5.0})
+    assert "plant" not in row and "road" not in row
+
+
+def test_train_cycles_over_the_plants_and_draws_the_roads():
+    """``plants: train`` on the robust recipe: as many episodes, the same cells, seeds and reset
+    options but the road; episode j on plant j mod 8 (each cell's three on three different
+    plants, every plant used), roads from env.extra.road drawn by the eval seed."""
+    cfg = load_train_config(VALPLANTS)
+    off = validation_suite(dataclasses.replace(cfg.eval, plants="default"), cfg.env)
+    on = validation_suite(cfg.eval, cfg.env)
+    assert len(on) == len(off) == 54
+    plants = train_plants(cfg.env)
+    assert len(plants) == 8
+    names = [c.plant_name for c in on]
+    assert names[:9] == [
+        "default",
+        "sensor tone_ring",
+        "tyre pac2002_185_65R15",
+        "tyre pac2002_215_60R16, sensor tone_ring",
+        "tyre pac2002_225_45R17",
+        "vehicle bmw320i_laden, sensor tone_ring",
+        "vehicle bmw320i_laden, tyre pac2002_185_65R15",
+        "vehicle bmw320i_laden, tyre pac2002_225_45R17, sensor tone_ring",
+        "default",
+    ]
+    for j, (a, b) in enumerate(zip(on, off, strict=True)):
+        assert (a.tyre_model, a.surface, a.manoeuvre, a.seed) == (
+            b.tyre_model,
+            b.surface,
+            b.manoeuvre,
+            b.seed,
+        )
+        assert a.plant_name == names[j % 8]
+        assert a.plant.get("sensor") == plants[j % 8].get("sensor")
+        assert {k: v for k, v in a.reset_options().items() if k != "road"} == b.reset_options()
+    for k in range(0, 54, 3):  # the three episodes of a cell: three different plants
+        assert len({c.plant_name for c in on[k : k + 3]}) == 3
+    roads = [c.options["road"] for c in on]
+    assert set(roads) == {"flat", "A", "B"}
+    assert roads == [c.options["road"] for c in validation_suite(cfg.eval, cfg.env)]
+    other = dataclasses.replace(cfg.eval, seed=cfg.eval.seed + 1)
+    assert roads != [c.options["road"] for c in validation_suite(other, cfg.env)]
+
+
+def test_the_variant_config_is_robust_plus_the_option():
+    """configs/train/robust_valplants.yaml is robust.yaml with ``eval.plants: train``, no more."""
+    a, b = load_train_config(ROBUST), load_train_config(VALPLANTS)
+    assert b.eval.plants == "train"
+    assert dataclasses.replace(b, eval=dataclasses.replace(b.eval, plants="default")) == a
+
+
+@pytest.mark.parametrize(
+    "value, match",
+    [
+        ("trian", r"eval.plants must be one of default, train, got 'trian' \(did you mean 'train'"),
+        ("off", "eval.plants must be one of default, train, got False .YAML reads off"),
+        ("[train]", "eval.plants must be one of default, train, got"),
+    ],
+)
+def test_unknown_value_is_a_clear_error(tmp_path, value, match):
+    with pytest.raises(ConfigError, match=match):
+        _small(tmp_path, plants=value)
+
+
+def test_train_refuses_a_road_it_cannot_draw(tmp_path):
+    """With ``plants: train`` the roads of env.extra.road are checked at load time."""
+    p = tmp_path / "bad.yaml"
+    p.write_text(SMALL_YAML.replace("PLANTS", "train").replace("[flat, A]", "[flat, Z]"))
+    with pytest.raises(ConfigError, match="unknown road 'Z'"):
+        load_train_config(p)
+
+
+def test_policy_and_bosch_paired_on_the_same_episodes(tmp_path, monkeypatch):
+    """The callback's validation with ``plants: train``: the learned policy (here the no-ABS
+    policy in its place) and Bosch run the same cases; the history entry pairs them episode by
+    episode (cell, seed, plant, road), Bosch's distance in each is that of Bosch run alone on
+    that plant and road, and the plants differ (a smaller tyre with tone rings)."""
+    import agents.callbacks as cb_mod
+
+    cfg = _small(tmp_path)
+    monkeypatch.setattr(cb_mod, "SB3Policy", lambda *a, **k: resolve_policy("no_abs"))
+    monkeypatch.setattr(cb_mod, "save_model", lambda model, folder: folder.mkdir(parents=True))
+    run = tmp_path / "run"
+    run.mkdir()
+    cb = cb_mod.BoschEvalCallback(cfg, run)
+    model = SimpleNamespace(num_timesteps=0, logger=SimpleNamespace(record=lambda *a: None))
+    model.get_env = lambda: None
+    cb.init_callback(model)
+    cb._evaluate()
+    (entry,) = [json.loads(x) for x in (run / "eval_history.jsonl").read_text().splitlines()]
+    assert json.loads((run / "best" / "eval.json").read_text()) == entry
+    assert entry["plants"] == "train"
+    eps = entry["episodes"]
+    assert [(e["cell"].split("/")[0], e["seed"], e["plant"]) for e in eps] == [
+        (c.tyre_model, c.seed, c.plant_name) for c in cb.suite
+    ]
+    assert [e["plant"] for e in eps] == ["default", "tyre pac2002_185_65R15, sensor tone_ring"] * 3
+    for e, c in zip(eps, cb.suite, strict=True):
+        assert e["road"] == ("flat" if c.options["road"] == "flat" else "ISO 8608 A")
+    assert set(entry["plants_vs_bosch"]) == {e["plant"] for e in eps}
+    # Bosch's distance of each episode: Bosch alone on that plant, road and seed
+    kw = {"action_mode": "valve", **cfg.eval.env_kwargs()}
+    bosch = resolve_policy("bosch")
+    for e, c in list(zip(eps, cb.suite, strict=True))[:2]:
+        env = make_eval_env(bosch, {**kw, **c.plant})
+        try:
+            row = run_episode(env, bosch, c)
+        finally:
+            env.close()
+        assert row["braking_distance_m"] == e["bosch_distance_m"]
+        assert row["plant"] == e["plant"] and row["road"] == e["road"]
+    # ... and the plant matters: the same case on the default plant stops elsewhere
+    env = make_eval_env(bosch, kw)
+    try:
+        assert run_episode(env, bosch, cb.suite[1])["braking_distance_m"] != pytest.approx(
+            eps[1]["bosch_distance_m"]
+        )
+    finally:
+        env.close()
+
+
+def test_background_worker_runs_the_same_plant_episodes(tmp_path):
+    """The cases travel to the background evaluator's worker with their plants: its rows are
+    the in-process ones, plant and road included."""
+    from agents.background import BackgroundEvaluator
+
+    cfg = _small(tmp_path)
+    suite = validation_suite(cfg.eval, cfg.env)[:2]
+    kw = {"action_mode": "valve", **cfg.eval.env_kwargs()}
+    with BackgroundEvaluator() as ev:
+        theirs = ev.submit("bosch", suite, kw).result()
+    mine = evaluate_policy("bosch", suite, env_kwargs=kw)
+    assert theirs == mine
+    assert [r["plant"] for r in mine] == ["default", "tyre pac2002_185_65R15, sensor tone_ring"]
+
+
+def test_training_records_the_plant_episodes(tmp_path):
+    """A short training with ``plants: train`` and the background evaluator: every entry of
+    eval_history.jsonl holds its episodes' plants and roads, best/eval.json is one of them."""
+    from agents.training import train
+
+    cfg = dataclasses.replace(_small(tmp_path), total_timesteps=1024)
+    cfg = dataclasses.replace(
+        cfg,
+        eval=dataclasses.replace(cfg.eval, background=True),
+        hyperparams={"n_steps": 256, "batch_size": 256, "n_epochs": 1},
+    )
+    run = tmp_path / "run"
+    train(cfg, run, progress_bar=False, evaluate_at_end=False, log=lambda s: None)
+    hist = [json.loads(x) for x in (run / "eval_history.jsonl").read_text().splitlines()]
+    assert [h["num_timesteps"] for h in hist] == [0, 1024]
+    for h in hist:
+        assert h["plants"] == "train" and len(h["episodes"]) == 6
+        assert {e["plant"] for e in h["episodes"]} == set(h["plants_vs_bosch"])
+        assert {e["road"] for e in h["episodes"]} == set(h["roads_vs_bosch"])
+    assert json.loads((run / "best" / "eval.json").read_text()) in hist
+    assert yaml_eval(run)["plants"] == "train"
+
+
+def yaml_eval(run):
+    """The ``eval`` section of a run's config.yaml."""
+    import yaml
+
+    return yaml.safe_load((run / "config.yaml").read_text())["eval"]
