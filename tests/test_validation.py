@@ -229,3 +229,21 @@ def yaml_eval(run):
     import yaml
 
     return yaml.safe_load((run / "config.yaml").read_text())["eval"]
+
+
+def test_episode_pairs_refuse_unpaired_rows():
+    """Rows of different episodes (another plant or road) are not compared."""
+    from agents.validation import episode_pairs, group_vs_bosch
+
+    def row(plant, road, d):
+        return dict(
+            tyre_model="contact_mass", surface="dry", manoeuvre="straight", seed=1,
+            plant=plant, road=road, braking_distance_m=d, max_lateral_deviation_m=0.0,
+        )  # fmt: skip
+
+    pairs = episode_pairs([row("default", "flat", 20.0)], [row("default", "flat", 25.0)])
+    assert pairs[0]["vs_bosch"] == pytest.approx(0.8)
+    assert group_vs_bosch(pairs, "plant") == {"default": pytest.approx(0.8)}
+    for other in (row("sensor tone_ring", "flat", 25.0), row("default", "ISO 8608 A", 25.0)):
+        with pytest.raises(ValueError, match="validation episodes differ"):
+            episode_pairs([row("default", "flat", 20.0)], [other])
