@@ -137,17 +137,13 @@ def test_train_refuses_a_road_it_cannot_draw(tmp_path):
         load_train_config(p)
 
 
-def test_policy_and_bosch_paired_on_the_same_episodes(tmp_path, monkeypatch):
-    """The callback's validation with ``plants: train``: the learned policy (here the no-ABS
-    policy in its place) and Bosch run the same cases; the history entry pairs them episode by
-    episode (cell, seed, plant, road), Bosch's distance in each is that of Bosch run alone on
-    that plant and road, and the plants differ (a smaller tyre with tone rings)."""
+def _one_evaluation(cfg, run, monkeypatch):
+    """The eval callback's first evaluation of ``cfg`` in-process, the no-ABS policy in the
+    learned one's place: (the callback, its eval_history.jsonl entry)."""
     import agents.callbacks as cb_mod
 
-    cfg = _small(tmp_path)
     monkeypatch.setattr(cb_mod, "SB3Policy", lambda *a, **k: resolve_policy("no_abs"))
     monkeypatch.setattr(cb_mod, "save_model", lambda model, folder: folder.mkdir(parents=True))
-    run = tmp_path / "run"
     run.mkdir()
     cb = cb_mod.BoschEvalCallback(cfg, run)
     model = SimpleNamespace(num_timesteps=0, logger=SimpleNamespace(record=lambda *a: None))
@@ -156,6 +152,27 @@ def test_policy_and_bosch_paired_on_the_same_episodes(tmp_path, monkeypatch):
     cb._evaluate()
     (entry,) = [json.loads(x) for x in (run / "eval_history.jsonl").read_text().splitlines()]
     assert json.loads((run / "best" / "eval.json").read_text()) == entry
+    return cb, entry
+
+
+def test_off_writes_the_entries_as_before(tmp_path, monkeypatch):
+    """``plants: default``: the callback's entry has the keys it had before the option, its
+    Bosch rows no plant or road."""
+    cb, entry = _one_evaluation(_small(tmp_path, plants="default"), tmp_path / "run", monkeypatch)
+    assert set(entry) == {
+        "num_timesteps", "distance_vs_bosch", "friction_limit_ratio", "worst_cell_vs_bosch",
+        "criterion", "score", "cells_vs_bosch", "lateral_vs_bosch", "cells_missing_goals",
+    }  # fmt: skip
+    assert all("plant" not in r and "road" not in r for r in cb._bosch_episodes)
+
+
+def test_policy_and_bosch_paired_on_the_same_episodes(tmp_path, monkeypatch):
+    """The callback's validation with ``plants: train``: the learned policy (here the no-ABS
+    policy in its place) and Bosch run the same cases; the history entry pairs them episode by
+    episode (cell, seed, plant, road), Bosch's distance in each is that of Bosch run alone on
+    that plant and road, and the plants differ (a smaller tyre with tone rings)."""
+    cfg = _small(tmp_path)
+    cb, entry = _one_evaluation(cfg, tmp_path / "run", monkeypatch)
     assert entry["plants"] == "train"
     eps = entry["episodes"]
     assert [(e["cell"].split("/")[0], e["seed"], e["plant"]) for e in eps] == [
