@@ -125,6 +125,21 @@ def test_group_stats_on_synthetic_rows():
     assert g.profile[0] == 1.0 and g.profile[-1] == 0.0  # every score > -1, none > 1.25
 
 
+@needs_rliable
+def test_profiles_of_more_groups_than_the_default_colour_cycle(tmp_path):
+    """A leaderboard has 13 groups; the default colour cycle has ten colours."""
+    rows = [
+        {"policy": f"p{k}", "run": "r", "split": "test_in", "cell": f"c{i}",
+         "normalised_score": 0.1 * k - 0.05 * i}
+        for k in range(13) for i in range(3)
+    ]  # fmt: skip
+    st = [stats.group_stats(rows, f"p{k}", "test_in", reps=50) for k in range(13)]
+    colours = stats.profile_colors([g.policy for g in st])
+    assert len(set(colours.values())) == 13
+    stats.plot_profiles(st, tmp_path / "p.png", title="test_in")
+    assert (tmp_path / "p.png").stat().st_size > 1000
+
+
 # ---- the command ------------------------------------------------------------------------------
 
 

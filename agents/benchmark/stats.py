@@ -237,6 +237,15 @@ def empty_stats(policy: str, split: str, note: str) -> GroupStats:
     )
 
 
+def profile_colors(names: Sequence[str]) -> dict:
+    """One colour per group: matplotlib's tab10 up to ten groups, tab20 up to twenty, then
+    tab20 again (a leaderboard has more groups than the default cycle's ten colours)."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10" if len(names) <= 10 else "tab20"]
+    return {n: cmap(i % cmap.N) for i, n in enumerate(names)}
+
+
 def plot_profiles(stats: Sequence[GroupStats], path, title: str = "") -> None:
     """The performance profiles of ``stats`` (one split) as a figure at ``path``
     (rliable.plot_utils.plot_performance_profiles)."""
@@ -257,7 +266,7 @@ def plot_profiles(stats: Sequence[GroupStats], path, title: str = "") -> None:
         profiles,
         PROFILE_TAUS,
         performance_profile_cis=cis,
-        colors=dict(zip(profiles, plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False)),
+        colors=profile_colors(list(profiles)),
         xlabel=r"normalised score $\tau$ (0 = Bosch, 1 = ceiling)",
         ylabel=r"fraction of runs x cells with score $> \tau$",
         ax=ax,
