@@ -192,8 +192,22 @@ def test_nonliteral_keeps_one_specialisation():
         return 1.0 if b else 0.0
 
     @jit.entry(cache=False)
-    def _literal():
+    def _plain():
         return _flag2(True) + 2.0 * _flag2(False)
 
+    assert _plain() == 1.0
+    assert len(_flag2.overloads) == 1  # a helper is typed on plain types by default
+
+    @jit.njit(literal_args=True)
+    def _flag3(b):
+        return 1.0 if b else 0.0
+
+    @jit.entry(cache=False)
+    def _literal():
+        return _flag3(True) + 2.0 * _flag3(False)
+
     assert _literal() == 1.0
-    assert len(_flag2.overloads) == 2  # what nonliteral avoids
+    assert len(_flag3.overloads) == 2  # numba's own behaviour: one per literal value
+    with pytest.raises(TypeError):
+        jit.entry(literal_args=True)(lambda x: x)
+

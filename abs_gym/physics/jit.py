@@ -14,7 +14,13 @@ Two decorators, neither with a C callback (``cfunc``) wrapper, which nothing her
   Python still works: the first Python call compiles a twin with the wrapper (not cached on
   disk), so tests and notebooks can call any kernel; only that direct call pays a compile.
 
-:func:`nonliteral` keeps a constant argument from making a second specialisation of a callee.
+A helper is typed on the plain types of its arguments: numba would compile a callee once per
+literal value of a constant argument (``f(x, 0)``, ``f(x, 1)`` and ``f(x, i)`` were three
+compiles of ``f``, 7 needless specialisations under the env's first step);
+``njit(literal_args=True)`` keeps numba's literal specialisation for a helper whose flag
+chooses its formula (the string steps: the compiled code, and so its rounding under FMA
+contraction, depends on the constant).
+:func:`nonliteral` does the same for one argument of a call (also of an entry kernel).
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 ``error_model``, ``parallel``...); ``cache`` may be turned off.
 """
@@ -98,6 +104,16 @@ class _KernelHelper(CPUDispatcher):
     compiled with it (the C fast path of the dispatcher would jump to the missing wrapper)."""
 
     _twin = None
+    #: numba specialises a callee on the literal value of every constant argument (a call
+    #: ``f(x, 0)`` and one ``f(x, i)`` are two compiles of ``f``); a helper is typed on the
+    #: plain types unless it asks for literals (``njit(literal_args=True)``)
+    literal_args = False
+
+    def get_call_template(self, args, kws):
+        if not self.literal_args:
+            args = tuple(types.unliteral(a) for a in args)
+            kws = {k: types.unliteral(v) for k, v in kws.items()}
+        return super().get_call_template(args, kws)
 
     def __call__(self, *args, **kwargs):
         twin = self._twin
@@ -115,16 +131,22 @@ def _decorate(fn, options, helper: bool):
     opts = dict(_ENTRY_DEFAULTS)
     opts.update(options)
     cache = opts.pop("cache")
+    if not helper and "literal_args" in opts:
+        raise TypeError("literal_args is an option of helpers (jit.njit)")
     if not helper or opts.get("parallel"):
         disp = numba.njit(**opts)(fn)
         if cache:
             disp.enable_caching()
         return disp
+    literal_args = opts.pop("literal_args", False)
     opts["no_cpython_wrapper"] = True
     opts["nopython"] = True
     # no machine code and no cache entry of its own (_LinkOnlyLibrary); ``cache`` is accepted
     # for the callers' sake (their entries hold the helper's code)
-    return _KernelHelper(py_func=fn, locals={}, targetoptions=opts, pipeline_class=_HelperCompiler)
+    disp = _KernelHelper(py_func=fn, locals={}, targetoptions=opts, pipeline_class=_HelperCompiler)
+    if literal_args:
+        disp.literal_args = True
+    return disp
 
 
 def njit(fn=None, **options):

@@ -336,7 +336,9 @@ def string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, p, ld):
     return fx, fy, mz, kt, at
 
 
-@njit(**FORMULA_INLINE)
+# literal_args (also _slip_residual, _solve_slip): the flag's value chooses the formula at
+# compile time, which the code (and its rounding: FMA contraction, vectorisation) depends on
+@njit(**FORMULA_INLINE, literal_args=True)
 def string_step(p, ld, u1, v1, auw, vsx, vsy, sk, sa, dt, kinematic, eps):
     """The exact exponential step of the stretched string (``kinematic`` False; sigma = sigma0)
     or of the modified string with sigma* at the kinematic slip (``kinematic`` True), for inputs
@@ -537,7 +539,7 @@ def _g_of_slip(s0, f, c, eps, x):
     return s0 * (abs(f) + c * eps) * x / (c * (abs(x) + eps))
 
 
-@njit(**FORMULA_INLINE)
+@njit(**FORMULA_INLINE, literal_args=True)
 def _slip_residual(x, target, s0, c, eps, other, lateral, p, ld):
     """(g(x) - target, F'(x)) with g = sigma*(x) x of eqs (17)/(20) or (14)/(19)."""
     if lateral:
@@ -547,7 +549,7 @@ def _slip_residual(x, target, s0, c, eps, other, lateral, p, ld):
     return _g_of_slip(s0, f, c, eps, x) - target, f
 
 
-@njit(cache=True)
+@njit(cache=True, literal_args=True)
 def _solve_slip(target, s0, c, eps, lim, other, lateral, guess, p, ld):
     """Transient slip x with sigma*(x) x = target (eq 20 with eq 17, or eq 19 with eq 14), the
     force F'(x) of the Magic Formula at x and the other direction's transient slip ``other``

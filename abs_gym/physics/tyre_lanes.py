@@ -77,7 +77,8 @@ W_P = 128  # a copy of the packed tyre p (work_array), after the lane blocks; th
 W_N = W_P + L.N_PACKED
 
 
-@njit(**LANE_INLINE)
+# literal_args: compiled once per model (``modified`` a constant), as the lanes always were
+@njit(**LANE_INLINE, literal_args=True)
 def _strings4(ws, p, dt, modified, eps):
     """Stretched string (``modified`` False) or modified string with sigma* at the kinematic
     slip: ``transient.string_step`` and ``string_forces`` for the four lanes (w = 0)."""
