@@ -211,3 +211,22 @@ def test_nonliteral_keeps_one_specialisation():
     with pytest.raises(TypeError):
         jit.entry(literal_args=True)(lambda x: x)
 
+
+def test_env_lead_in_runs_through_the_env_kernel_bit_for_bit():
+    """The env's lead-ins go through its step kernel with an empty task
+    (``lead_in.LeadIn``: one compiled vehicle step for the reset and the step); the state at
+    brake application is the one of ``step_batch_serial``."""
+    from abs_gym.envs.braking import AbsBrakingEnv
+    from abs_gym.envs.lead_in import LeadIn
+    from abs_gym.physics.integrate import step_batch_serial
+
+    env = AbsBrakingEnv(tyre_model="modified_string", surface="wet", manoeuvre="turn")
+    env.reset(seed=3)
+    b = env.core.batch
+    assert isinstance(b.lead_in_kernel, LeadIn)
+    x1, _ = b._lead_in(0, b.scenario(0))
+    b.lead_in_kernel = step_batch_serial
+    x2, _ = b._lead_in(0, b.scenario(0))
+    np.testing.assert_array_equal(x1, x2)
+    with pytest.raises(ValueError):
+        LeadIn(env.core.n_obs)(*([None] * 14), np.zeros(1), 0.001, 1, None)

@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from abs_gym.envs import kernel as K
 from abs_gym.envs import observation as ob
+from abs_gym.envs.lead_in import LeadIn
 from abs_gym.envs.options import (
     EpisodeChoice,
     OptionSet,
@@ -337,6 +338,8 @@ class BrakingCore:
         """Per-row arrays of the task kernel and the bookkeeping of the episodes."""
         n = self.n
         self.n_obs = ob.obs_size(self.privileged)
+        # the lead-ins through the env's step kernel: one compile of the vehicle step, not two
+        self.batch.lead_in_kernel = LeadIn(self.n_obs)
         self.E = np.zeros((n, K.E_N))
         self.OBS = np.zeros((n, self.n_obs))
         self.TERMS = np.zeros((n, K.N_TERMS))

@@ -3,8 +3,7 @@
 No physics here: the vehicle is advanced by :func:`abs_gym.physics.integrate.step_batch`; this
 kernel only reads the vehicle state (its output slots are the sensors; the wheel speeds are
 the sensor model's ``S_WSS``, not the true spins) and the task's own per-row bookkeeping ``E``
-(filters, path reference, running metrics). The single env is the
-batch with N = 1, so both share every line.
+(filters, path reference, running metrics). The single env is the batch with N = 1.
 """
 
 from __future__ import annotations
@@ -61,9 +60,8 @@ E_KHAT = E_VHAT + 1  # 4 estimated longitudinal slips (from E_VHAT)
 E_ACT = E_KHAT + 4  # 4 actions in force (per wheel, in [-1, 1]; held over the decision period)
 E_PHI = E_ACT + 4  # shaping potential of the state at the last decision
 E_BOSCH = E_PHI + 1  # ABS_N_STATE: the Bosch controller of the "residual" mode
-# the ECU's wheel-speed correction factor of the episode: its adapted rolling radius over the
-# calibrated one (1 without ``radius_adaptation``; set by BrakingCore.reset_rows before
-# task_reset_row, from the lead-in)
+# the ECU's wheel-speed correction of the episode: its adapted rolling radius over the calibrated
+# one (1 without ``radius_adaptation``; set by BrakingCore.reset_rows before task_reset_row)
 E_WSCALE = E_BOSCH + ABS_N_STATE
 E_WS = E_WSCALE + 1  # 4 corrected wheel speeds omega * E_WSCALE (the residual mode's Bosch input)
 # sensor monitor (``sensor_monitor``), per wheel: 1 = sensor rejected, last reading, periods unchanged
@@ -146,12 +144,9 @@ def lateral_penalty(z, huber):
 
 @njit(cache=True)
 def path_errors(x, rs):
-    """(lateral deviation [m], heading error [rad]) from the row's intended path.
-
-    The path is the line (curvature 0) or circle through the reference point with the
-    reference heading and curvature (SAE sign: positive = turning right); positive lateral
-    deviation = to the right of the path.
-    """
+    """(lateral deviation [m], heading error [rad]) from the row's intended path: the line
+    (curvature 0) or circle through the reference point with the reference heading and
+    curvature (SAE sign: positive = turning right); positive lateral deviation = to the right."""
     X = x[S_X]
     Y = x[S_Y]
     x0 = rs[RS_REF_X]
@@ -428,11 +423,10 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
 
 
 # ---- fused physics + task step -------------------------------------------------------------
-# One row = per ECU period: the modulator commands (action mode), the vehicle's substeps
-# (exactly the body of integrate.step_batch's row loop, through integrate.step_row) and the
-# ECU's sensors / reward terms; C_N_ECU periods per decision, then the shaping term, the
-# observation and the episode-end flags. Serial for small batches (no thread launch), prange for
-# large ones; both call the same row function.
+# Per ECU period of a row: the modulator commands (action mode), the substeps (integrate.step_row,
+# step_batch's row loop) and the ECU's sensors / reward terms; C_N_ECU periods per decision, then
+# shaping, observation, end flags. Serial for small batches, prange for large ones (one row
+# function); the serial one with an empty task (len(cst) == 0): the substeps only (envs.lead_in).
 
 
 @njit(cache=True, inline="always")
@@ -471,9 +465,15 @@ def env_row(
 @entry(cache=True)
 def env_step_serial(
     X, RS, E, pv, p, q, qb, qa, ROAD, QS, ST, SV, PT, PVV, ACT, CMD, dt, n_sub, cst, OBS, TERMS,
-    FLAGS,
-    BAD,
+    FLAGS, BAD,
 ):  # fmt: skip
+    if cst.shape[0] == 0:
+        for i in range(X.shape[0]):
+            BAD[i] = step_row(
+                X[i], RS[i], pv, p, q, qb, qa, ROAD[i], QS[i], ST[i], SV[i], PT[i], PVV[i],
+                CMD[i], -1.0, dt, n_sub,
+            )  # fmt: skip
+        return
     for i in range(X.shape[0]):
         b, te, tr = env_row(
             X[i], RS[i], E[i], pv, p, q, qb, qa, ROAD[i], QS[i], ST[i], SV[i], PT[i], PVV[i],
@@ -487,8 +487,7 @@ def env_step_serial(
 @njit(cache=True, parallel=True)
 def env_step_parallel(
     X, RS, E, pv, p, q, qb, qa, ROAD, QS, ST, SV, PT, PVV, ACT, CMD, dt, n_sub, cst, OBS, TERMS,
-    FLAGS,
-    BAD,
+    FLAGS, BAD,
 ):  # fmt: skip
     for i in prange(X.shape[0]):
         b, te, tr = env_row(

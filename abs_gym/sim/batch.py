@@ -130,6 +130,9 @@ class VehicleBatch:
         self._pm_prog = np.full(n_envs, -1.0)
         self._scen: list[Scenario | None] = [None] * n_envs
         self._lead_cache: dict = {}
+        #: the kernel of the lead-ins, with ``step_batch_serial``'s arguments (the env gives its
+        #: own step kernel, ``abs_gym.envs.lead_in.LeadIn``: one compiled vehicle step, not two)
+        self.lead_in_kernel = step_batch_serial
         #: [s] with > 0, each lead-in also measures the front wheels' free-rolling radius over
         #: its last ``radius_window`` seconds (:attr:`free_radius`; the ECU's rolling-radius
         #: adaptation, ``abs_gym.envs`` ``radius_adaptation``); 0: not measured (NaN)
@@ -269,7 +272,7 @@ class VehicleBatch:
             total, count = 0.0, 0
             for j, n in enumerate(chunks):
                 if n > 0:
-                    step_batch_serial(X, RS, *args, cmd, pm, self.dt, n, bad)
+                    self.lead_in_kernel(X, RS, *args, cmd, pm, self.dt, n, bad)
                     if bad[0] >= 0:
                         raise health_error(X[0], int(bad[0]), f"lead-in of row {i}", sim.pv, sim.p)
                 if j > 0:
