@@ -15,9 +15,9 @@ import sys
 from numba.core import event
 
 #: what the line says about the duration: the cold start of ``python -m abs_gym.bench startup``
-#: on the reference 2-core machine, ~34 s idle and 45-56 s with other jobs on it
+#: on the reference 2-core machine, ~27 s idle and 32-40 s with other jobs on it
 #: (docs/performance.md, "The cold start")
-EXPECTED = "half a minute to a minute on two cores"
+EXPECTED = "about half a minute on two cores, longer when they are busy"
 
 _MESSAGE = (
     "abs_gym: compiling the simulator's numba kernels (first run after an install or an "
