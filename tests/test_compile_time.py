@@ -192,8 +192,41 @@ def test_nonliteral_keeps_one_specialisation():
         return 1.0 if b else 0.0
 
     @jit.entry(cache=False)
-    def _literal():
+    def _plain():
         return _flag2(True) + 2.0 * _flag2(False)
 
+    assert _plain() == 1.0
+    assert len(_flag2.overloads) == 1  # a helper is typed on plain types by default
+
+    @jit.njit(literal_args=True)
+    def _flag3(b):
+        return 1.0 if b else 0.0
+
+    @jit.entry(cache=False)
+    def _literal():
+        return _flag3(True) + 2.0 * _flag3(False)
+
     assert _literal() == 1.0
-    assert len(_flag2.overloads) == 2  # what nonliteral avoids
+    assert len(_flag3.overloads) == 2  # numba's own behaviour: one per literal value
+    with pytest.raises(TypeError):
+        jit.entry(literal_args=True)(lambda x: x)
+
+
+def test_env_lead_in_runs_through_the_env_kernel_bit_for_bit():
+    """The env's lead-ins go through its step kernel with an empty task
+    (``lead_in.LeadIn``: one compiled vehicle step for the reset and the step); the state at
+    brake application is the one of ``step_batch_serial``."""
+    from abs_gym.envs.braking import AbsBrakingEnv
+    from abs_gym.envs.lead_in import LeadIn
+    from abs_gym.physics.integrate import step_batch_serial
+
+    env = AbsBrakingEnv(tyre_model="modified_string", surface="wet", manoeuvre="turn")
+    env.reset(seed=3)
+    b = env.core.batch
+    assert isinstance(b.lead_in_kernel, LeadIn)
+    x1, _ = b._lead_in(0, b.scenario(0))
+    b.lead_in_kernel = step_batch_serial
+    x2, _ = b._lead_in(0, b.scenario(0))
+    np.testing.assert_array_equal(x1, x2)
+    with pytest.raises(ValueError):
+        LeadIn(env.core.n_obs)(*([None] * 14), np.zeros(1), 0.001, 1, None)

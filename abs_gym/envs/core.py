@@ -29,6 +29,7 @@ from abs_gym.envs.ecu import (  # noqa: F401  (the ECU's timing and calibration,
     decision_steps,
     ecu_radius,
 )
+from abs_gym.envs.lead_in import LeadIn
 from abs_gym.envs.options import (
     EpisodeChoice,
     OptionSet,
@@ -178,6 +179,8 @@ class BrakingCore:
         """Per-row arrays of the task kernel and the bookkeeping of the episodes."""
         n = self.n
         self.n_obs = ob.obs_size(self.privileged)
+        # the lead-ins through the env's step kernel: one compile of the vehicle step, not two
+        self.batch.lead_in_kernel = LeadIn(self.n_obs)
         self.E = np.zeros((n, K.E_N))
         self.OBS = np.zeros((n, self.n_obs))
         self.TERMS = np.zeros((n, K.N_TERMS))
