@@ -137,7 +137,8 @@ def test_profiles_of_more_groups_than_the_default_colour_cycle(tmp_path):
     colours = stats.profile_colors([g.policy for g in st])
     assert len(set(colours.values())) == 13
     stats.plot_profiles(st, tmp_path / "p.png", title="test_in")
-    assert (tmp_path / "p.png").stat().st_size > 1000
+    head = (tmp_path / "p.png").read_bytes()[:26]
+    assert head[25] == 3 and (tmp_path / "p.png").stat().st_size > 1000  # a palette PNG
 
 
 # ---- the command ------------------------------------------------------------------------------

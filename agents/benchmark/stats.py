@@ -254,6 +254,8 @@ def plot_profiles(stats: Sequence[GroupStats], path, title: str = "") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from abs_gym._png import save_png
+
     try:
         from rliable import plot_utils
     except ImportError as exc:
@@ -261,7 +263,7 @@ def plot_profiles(stats: Sequence[GroupStats], path, title: str = "") -> None:
     stats = [s for s in stats if s.profile]
     profiles = {s.policy: np.asarray(s.profile) for s in stats}
     cis = {s.policy: np.asarray(s.profile_ci) for s in stats}
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(9, 4.5))
     plot_utils.plot_performance_profiles(
         profiles,
         PROFILE_TAUS,
@@ -271,9 +273,9 @@ def plot_profiles(stats: Sequence[GroupStats], path, title: str = "") -> None:
         ylabel=r"fraction of runs x cells with score $> \tau$",
         ax=ax,
     )
-    ax.legend(loc="lower left", fontsize="small")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")  # beside the axes
     if title:
         ax.set_title(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_png(fig, path, dpi=120)  # a palette PNG (the docs' size budget)
     plt.close(fig)
