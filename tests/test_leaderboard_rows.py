@@ -106,3 +106,10 @@ def test_the_readme_table_is_the_one_of_the_stored_rows(stored):
                 if p == name and k.startswith(split + ":") and r["normalised_score"] is not None
             ]
             assert float(shown) == pytest.approx(_iqm(s), abs=0.006), (name, split)
+
+
+def test_no_published_row_is_shorter_than_its_ceiling(stored):
+    """The ceiling is no longer than any one-run controller in any cell of the leaderboard (the
+    learned groups' rows: ``beats_ceiling`` in the benchmark's own output, none on 2026-12-24)."""
+    for (p, k), r in stored.items():
+        assert r["ceiling_distance_m"] <= r["braking_distance_m"], (p, k)
