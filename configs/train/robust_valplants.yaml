@@ -3,8 +3,9 @@
 # `eval.plants: train` (the last line of `eval`): each validation episode runs on one of the
 # eight env.plants below (cycled over the episodes of a cell) on a road drawn from
 # env.extra.road with the eval seed, Bosch on the same episodes (agents.validation); the same
-# 54 episodes per evaluation as robust.yaml. Not yet trained on five seeds (docs/robust.md,
-# "Validation on the train plants"). tests/test_validation.py checks that the two files differ
+# 54 episodes per evaluation as robust.yaml. Five seeds (docs/robust.md, "Validation on the
+# train plants"): test_in 18/18 and test_out >= 31/34 no longer than Bosch on every seed, the
+# turns within 1.1 x Bosch's lateral deviation on four of five. tests/test_validation.py checks that the two files differ
 # in that key only.
 #
 # The robust recipe: default.yaml's PPO from scratch (the main id's task: slip targets every
