@@ -12,8 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.benchmark import stats
-
 ROOT = Path(__file__).resolve().parents[1]
 ROWS = ROOT / "docs" / "results" / "leaderboard" / "deterministic_rows.json"
 POLICIES = {
@@ -88,9 +86,15 @@ def test_a_fresh_run_gives_the_published_rows_in_every_cell(tmp_path, stored):
     assert _check(_rerun(tmp_path, keys), stored) == len(POLICIES) * len(keys)
 
 
+def _iqm(x):
+    x = np.sort(np.asarray(x, float))
+    q = len(x) // 4
+    return float(np.mean(x[q : len(x) - q]))
+
+
 def test_the_readme_table_is_the_one_of_the_stored_rows(stored):
     """The README's IQM of each deterministic policy is the IQM of its stored per-cell scores
-    (one run: the IQM over the cells, the benchmark's own trimmed mean without rliable)."""
+    (one run: the IQM over the cells; rliable trims the same way, 25 % each side)."""
     text = (ROOT / "README.md").read_text()
     for name in ("no_abs", "ideal_slip", "ppo_slip_published", "ppo_slip_robust"):
         m = re.search(rf"^\| {name} \| 1 \| (-?[\d.]+) \[[^]]*\] \| (-?[\d.]+) \[", text, re.M)
@@ -101,8 +105,7 @@ def test_the_readme_table_is_the_one_of_the_stored_rows(stored):
                 for (p, k), r in stored.items()
                 if p == name and k.startswith(split + ":") and r["normalised_score"] is not None
             ]
-            iqm = float(stats._iqm_many(np.asarray(s, float)[None, None, :])[0])
-            assert float(shown) == pytest.approx(iqm, abs=0.006), (name, split)
+            assert float(shown) == pytest.approx(_iqm(s), abs=0.006), (name, split)
 
 
 def test_no_published_row_is_shorter_than_its_ceiling(stored):
