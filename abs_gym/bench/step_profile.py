@@ -60,7 +60,7 @@ from abs_gym.physics.brakes import MOD_N_STATE, brake_torque, modulator_step
 from abs_gym.physics.integrate import health_check, interp_program, step_one, wheel_spin_update
 
 try:  # the step with a caller's work array and the four-tyre lanes (docs/performance.md)
-    from abs_gym.physics.integrate import step_ws
+    from abs_gym.physics.integrate import step_ws as _step_ws
     from abs_gym.physics.transient import Q_V_LOW
     from abs_gym.physics.tyre_lanes import (
         W_FX,
@@ -80,6 +80,16 @@ try:  # the step with a caller's work array and the four-tyre lanes (docs/perfor
     )
 
     HAS_LANES = True
+    try:  # the plant's read-only packs as one named tuple (integrate.Plant)
+        from abs_gym.physics.integrate import Plant
+
+        @njit(cache=False)
+        def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, record, ws):
+            plant = Plant(rs, pv, p, q, qb, qa, road, qs)
+            return _step_ws(x, plant, cmd, pm, hw, dt, record, ws)
+
+    except ImportError:  # pragma: no cover - trees with the step's 15 positional arguments
+        step_ws = _step_ws
     try:  # the slip-stiffness factors beside the friction multipliers (curve^K in the lanes)
         from abs_gym.physics.tyre_lanes import set_friction
     except ImportError:  # pragma: no cover - trees with lanes for exponents 0 and 1 only

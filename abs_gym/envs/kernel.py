@@ -15,7 +15,7 @@ from numba import prange
 from abs_gym.envs import observation as ob
 from abs_gym.physics.abs_bosch import ABS_N_STATE, LPD_N_STATE, bosch_reset, bosch_step, lpdiff_step
 from abs_gym.physics.body import C_Y, PV_CORNER, PV_CORNER_STRIDE
-from abs_gym.physics.integrate import step_row
+from abs_gym.physics.integrate import Plant, step_row
 from abs_gym.physics.jit import entry, njit
 from abs_gym.physics.state import (
     O_AX,
@@ -439,10 +439,11 @@ def env_row(
     for w in range(4):
         e[E_ACT + w] = act[w]
     terminated = False
+    plant = Plant(rs, pv, p, q, qb, qa, road, qs)
     for _ in range(int(cst[C_N_ECU])):
         ecu_commands(x, e, qa, cst, act, cmd)
         dist_prev = x[S_DIST]
-        bad = step_row(x, rs, pv, p, q, qb, qa, road, qs, st, sv, pt, pvv, cmd, -1.0, dt, n_sub)
+        bad = step_row(x, plant, st, sv, pt, pvv, cmd, -1.0, dt, n_sub)
         if bad >= 0:
             return bad, True, False
         terminated = ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms)
@@ -469,10 +470,8 @@ def env_step_serial(
 ):  # fmt: skip
     if cst.shape[0] == 0:
         for i in range(X.shape[0]):
-            BAD[i] = step_row(
-                X[i], RS[i], pv, p, q, qb, qa, ROAD[i], QS[i], ST[i], SV[i], PT[i], PVV[i],
-                CMD[i], -1.0, dt, n_sub,
-            )  # fmt: skip
+            plant = Plant(RS[i], pv, p, q, qb, qa, ROAD[i], QS[i])
+            BAD[i] = step_row(X[i], plant, ST[i], SV[i], PT[i], PVV[i], CMD[i], -1.0, dt, n_sub)
         return
     for i in range(X.shape[0]):
         b, te, tr = env_row(

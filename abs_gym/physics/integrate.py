@@ -60,7 +60,9 @@ allocates its work array).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
+import numpy as np
 from numba import prange
 
 from abs_gym.physics.abs_bosch import ABS_N_STATE, QA_ECU_PERIOD, bosch_reset, bosch_step
@@ -386,6 +388,27 @@ def first_bad(bad):
     return -1
 
 
+class Plant(NamedTuple):
+    """One row's plant: the packed arrays that the step reads and never writes, by name.
+
+    Built once per kernel call, outside its step loop (``Plant(rs, pv, ...)`` in numba code), and
+    passed to :func:`step_ws` and :func:`step_row`. A named tuple costs nothing at run time:
+    numba passes a tuple of arrays as the arrays' fields, as it passes the arrays one by one,
+    and the compiled step is the same (docs/performance.md, "The step's arguments")."""
+
+    rs: np.ndarray  # the row settings (state.RS_*)
+    pv: np.ndarray  # VehicleParams.pack()
+    p: np.ndarray  # TyreParams.pack()
+    q: np.ndarray  # TransientParams.pack(tyre)
+    qb: np.ndarray  # BrakeParams.pack()
+    qa: np.ndarray  # BoschAbsParams.pack() (read only when rs[RS_ABS_ON])
+    road: np.ndarray  # the packed friction map and road profile (physics.road)
+    qs: np.ndarray  # the packed sensors and faults (params.sensors.pack_row)
+    p: np.ndarray
+    q: np.ndarray
+    qb: np.ndarray
+
+
 @njit(cache=True)
 def sensors_init(x, qs, t0):
     """Sensor state of the initial state ``x`` at time ``t0``: the ECU reads the true spins;
@@ -431,27 +454,25 @@ def step_one(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, d
     (:func:`step_ws` with a work array of its own; loops call ``step_ws`` with one work array
     for all their steps)."""
     ws = work_array(p)
-    return step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt, record, ws)
+    plant = Plant(rs, pv, p, q, qb, qa, road, qs)
+    return step_ws(x, plant, cmd_ext, p_master, hand_wheel, dt, record, ws)
 
 
 @njit(cache=True)
-def step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd_ext, p_master, hand_wheel, dt, record, ws):
+def step_ws(x, plant, cmd_ext, p_master, hand_wheel, dt, record, ws):
     """Advance one vehicle ``x`` (N_STATE) by ``dt`` in place; returns -1 or the bad slot.
 
-    ``ws``: work array of ``tyre_lanes.work_array(p)`` (a copy of ``p`` in it; the other slots
-    are scratch, irrelevant on entry): the four
+    ``plant``: the row's read-only packs (:class:`Plant`: row settings, vehicle, tyre,
+    transient, brakes, ABS, road, sensors). ``ws``: work array of ``tyre_lanes.work_array(p)``
+    (a copy of ``p`` in it; the other slots are scratch, irrelevant on entry): the four
     wheels' tyre inputs and outputs as struct-of-arrays blocks, so that the four tyres are
     stepped as SIMD lanes (``tyre_lanes.tyre_step4``) when they all roll with load (else the
-    scalar ``tyre_step_slips`` per wheel). ``rs``: the row settings (``state.RS_*``); ``pv`` = VehicleParams.pack(); ``p`` =
-    TyreParams.pack(); ``q`` = TransientParams.pack(tyre); ``qb`` = BrakeParams.pack();
-    ``qa`` = BoschAbsParams.pack() (read only when ``rs[RS_ABS_ON]``); ``road`` = the packed
-    friction map and road profile (:mod:`abs_gym.physics.road`; ``pack_road(None, None, None)``
-    for the flat uniform road); ``qs`` = the row's packed sensors and faults
-    (:func:`abs_gym.params.sensors.pack_row`, layout :mod:`abs_gym.physics.sensors`);
-    ``cmd_ext`` (4,): modulator commands used when the row's ABS is off (valve mode -1/0/+1 or
-    continuous [-1, 1], ``rs[RS_CMD_MODE]``); ``p_master`` [Pa]; ``hand_wheel`` [rad, SAE];
-    ``record``: also write the transient slips (``tyre_step_slips``) for traces.
+    scalar ``tyre_step_slips`` per wheel). ``cmd_ext`` (4,): modulator commands used when the
+    row's ABS is off (valve mode -1/0/+1 or continuous [-1, 1], ``rs[RS_CMD_MODE]``);
+    ``p_master`` [Pa]; ``hand_wheel`` [rad, SAE]; ``record``: also write the transient slips
+    (``tyre_step_slips``) for traces.
     """
+    rs, pv, p, q, qb, qa, road, qs = plant
     model = int(rs[RS_MODEL])
     phi = x[S_PHI]
     theta = x[S_THETA]
@@ -813,11 +834,12 @@ def run_one(
     """
     n_rec = 0
     ws = work_array(p)
+    plant = Plant(rs, pv, p, q, qb, qa, road, qs)
     for k in range(n_steps):
         t = x[S_T] + 0.5 * dt  # driver programmes sampled at mid-step (second order)
         hw = interp_program(st, sv, t)
         pm = interp_program(pt, pvv, t)
-        bad = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, nonliteral(True), ws)
+        bad = step_ws(x, plant, cmd, pm, hw, dt, nonliteral(True), ws)
         if bad >= 0:
             return k + 1, n_rec, bad
         if (k + 1) % rec_every == 0 and n_rec < rec.shape[0]:
@@ -836,21 +858,21 @@ def run_one(
 
 
 @njit(cache=True, inline="always")
-def step_row(x, rs, pv, p, q, qb, qa, road, qs, st, sv, pt, pvv, cmd, pm_given, dt, n_sub):
-    """``n_sub`` calls of ``step_one`` for one row: the body of ``step_batch``'s row loop.
+def step_row(x, plant, st, sv, pt, pvv, cmd, pm_given, dt, n_sub):
+    """``n_sub`` calls of ``step_ws`` for one row: the body of ``step_batch``'s row loop.
 
     The hand-wheel and master-pressure programmes (``st, sv``, ``pt, pvv``) are sampled at
     mid-step; ``pm_given >= 0`` overrides the pressure programme. Returns -1 or the bad slot.
     Public so that fused kernels (the env's physics + task step) use this one copy.
     """
-    ws = work_array(p)
+    ws = work_array(plant.p)
     for _ in range(n_sub):
         t = x[S_T] + 0.5 * dt  # driver programmes sampled at mid-step (second order)
         hw = interp_program(st, sv, t)
         pm = pm_given
         if pm < 0.0:
             pm = interp_program(pt, pvv, t)
-        b = step_ws(x, rs, pv, p, q, qb, qa, road, qs, cmd, pm, hw, dt, nonliteral(False), ws)
+        b = step_ws(x, plant, cmd, pm, hw, dt, nonliteral(False), ws)
         if b >= 0:
             return b
     return -1
@@ -863,16 +885,13 @@ def step_batch_serial(
     """``step_batch`` on the calling thread only (same rows, same result bit for bit): for
     small batches, where a parallel launch costs more than it saves."""
     for i in range(X.shape[0]):
-        BAD[i] = step_row(
-            X[i], RS[i], pv, p, q, qb, qa, ROAD[i], QS[i], ST[i], SV[i], PT[i], PVV[i], CMD[i],
-            PM[i], dt,
-            n_sub,
-        )  # fmt: skip
+        plant = Plant(RS[i], pv, p, q, qb, qa, ROAD[i], QS[i])
+        BAD[i] = step_row(X[i], plant, ST[i], SV[i], PT[i], PVV[i], CMD[i], PM[i], dt, n_sub)
 
 
 @njit(cache=True, parallel=True)
 def step_batch(X, RS, pv, p, q, qb, qa, ROAD, QS, ST, SV, PT, PVV, CMD, PM, dt, n_sub, BAD):
-    """Advance every row of ``X`` [n, N_STATE] by ``n_sub`` steps of ``dt``: ``step_one`` under
+    """Advance every row of ``X`` [n, N_STATE] by ``n_sub`` steps of ``dt``: ``step_row`` under
     ``prange`` (the batch *is* the loop: rows are independent, results bitwise equal).
 
     ``RS`` [n, RS_N] row settings; ``ROAD`` [n, width] packed roads (one per row); ``QS``
@@ -884,9 +903,6 @@ def step_batch(X, RS, pv, p, q, qb, qa, ROAD, QS, ST, SV, PT, PVV, CMD, PM, dt, 
     """
     n = X.shape[0]
     for i in prange(n):
-        # each row: n_sub calls of step_one (in step_row); rows are independent
-        BAD[i] = step_row(
-            X[i], RS[i], pv, p, q, qb, qa, ROAD[i], QS[i], ST[i], SV[i], PT[i], PVV[i], CMD[i],
-            PM[i], dt,
-            n_sub,
-        )  # fmt: skip
+        # each row: n_sub calls of step_ws (in step_row); rows are independent
+        plant = Plant(RS[i], pv, p, q, qb, qa, ROAD[i], QS[i])
+        BAD[i] = step_row(X[i], plant, ST[i], SV[i], PT[i], PVV[i], CMD[i], PM[i], dt, n_sub)
