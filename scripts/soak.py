@@ -199,7 +199,7 @@ def _redraws(info: dict, g: dict, stats: dict) -> None:
             stats["redraws"][(reason(msg), g["road"], g["mode"])].append(msg)
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python scripts/soak.py", description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=10_000_000, help="env steps in all (rows x steps)")
     ap.add_argument("--rows", type=int, default=128, help="rows per VectorEnv group")
@@ -211,31 +211,11 @@ def main(argv=None) -> int:
                     help="rows under prange (bit-identical; the serial kernel is faster on a "
                     "loaded machine)")  # fmt: skip
     ap.add_argument("--json", default=None, help="also write the figures to this JSON file")
-    a = ap.parse_args(argv)
-    vehicle = default_vehicle()
-    gs = groups(a.groups, vehicle, a.episode_time)
-    per = a.steps // len(gs)
-    stats = {
-        "env_steps": 0, "physics_steps": 0, "non_finite": 0, "stopped": 0, "truncated": 0,
-        "redraw_total": 0,
-        "episodes": collections.defaultdict(collections.Counter),
-        "failures": collections.defaultdict(list),
-        "redraws": collections.defaultdict(list),
-        "failed_manoeuvres": collections.Counter(),
-    }  # fmt: skip
-    refused = {}
-    for road in ("G", "H"):  # the classes the env refuses with independent tracks
-        try:
-            AbsBrakingVectorEnv(2, road=road, speed=3.0)
-        except ConfigError as e:
-            refused[road] = str(e)
-    t0 = time.perf_counter()
-    cpu0 = time.process_time()
-    for k, g in enumerate(gs):
-        run_group(g, per, a.rows, a.seed + 1000 * k, stats, a.parallel)
-        print(f"[{k + 1}/{len(gs)}] {g['label']:<28} {time.perf_counter() - t0:7.1f} s", flush=True)
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - cpu0
+    return ap
+
+
+def _report(a, gs, stats, refused, wall, cpu) -> list[str]:
+    """The printed report of :func:`main`."""
     n_fail = sum(len(v) for v in stats["failures"].values())
     n_ep = sum(sum(c.values()) for c in stats["episodes"].values())
     lines = [
@@ -275,27 +255,61 @@ def main(argv=None) -> int:
     lines.append("refused at construction:")
     for road, msg in refused.items():
         lines.append(f"  class {road}: {msg}")
-    print("\n".join(lines))
+    return lines
+
+
+def _write_json(path, a, stats, refused, wall, cpu) -> None:
+    """:func:`main`'s figures as JSON (``--json``)."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    data = {
+        "machine": machine(), "wall_s": wall, "cpu_s": cpu, "args": vars(a),
+        "env_steps": stats["env_steps"], "physics_steps": stats["physics_steps"],
+        "non_finite": stats["non_finite"], "stopped": stats["stopped"],
+        "truncated": stats["truncated"], "redraw_total": stats["redraw_total"],
+        "episodes": {m: dict(c) for m, c in stats["episodes"].items()},
+        "failures": [
+            {"reason": w, "road": r, "mode": m, "count": len(v), "messages": v[:5]}
+            for (w, r, m), v in stats["failures"].items()
+        ],
+        "redraws": [
+            {"reason": w, "road": r, "mode": m, "count": len(v), "messages": v[:5]}
+            for (w, r, m), v in stats["redraws"].items()
+        ],
+        "failed_manoeuvres": dict(stats["failed_manoeuvres"]),
+        "refused": refused,
+    }  # fmt: skip
+    Path(path).write_text(json.dumps(data, indent=1))
+
+
+def main(argv=None) -> int:
+    a = _parser().parse_args(argv)
+    vehicle = default_vehicle()
+    gs = groups(a.groups, vehicle, a.episode_time)
+    per = a.steps // len(gs)
+    stats = {
+        "env_steps": 0, "physics_steps": 0, "non_finite": 0, "stopped": 0, "truncated": 0,
+        "redraw_total": 0,
+        "episodes": collections.defaultdict(collections.Counter),
+        "failures": collections.defaultdict(list),
+        "redraws": collections.defaultdict(list),
+        "failed_manoeuvres": collections.Counter(),
+    }  # fmt: skip
+    refused = {}
+    for road in ("G", "H"):  # the classes the env refuses with independent tracks
+        try:
+            AbsBrakingVectorEnv(2, road=road, speed=3.0)
+        except ConfigError as e:
+            refused[road] = str(e)
+    t0 = time.perf_counter()
+    cpu0 = time.process_time()
+    for k, g in enumerate(gs):
+        run_group(g, per, a.rows, a.seed + 1000 * k, stats, a.parallel)
+        print(f"[{k + 1}/{len(gs)}] {g['label']:<28} {time.perf_counter() - t0:7.1f} s", flush=True)
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
+    print("\n".join(_report(a, gs, stats, refused, wall, cpu)))
     if a.json:
-        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-        data = {
-            "machine": machine(), "wall_s": wall, "cpu_s": cpu, "args": vars(a),
-            "env_steps": stats["env_steps"], "physics_steps": stats["physics_steps"],
-            "non_finite": stats["non_finite"], "stopped": stats["stopped"],
-            "truncated": stats["truncated"], "redraw_total": stats["redraw_total"],
-            "episodes": {m: dict(c) for m, c in stats["episodes"].items()},
-            "failures": [
-                {"reason": w, "road": r, "mode": m, "count": len(v), "messages": v[:5]}
-                for (w, r, m), v in stats["failures"].items()
-            ],
-            "redraws": [
-                {"reason": w, "road": r, "mode": m, "count": len(v), "messages": v[:5]}
-                for (w, r, m), v in stats["redraws"].items()
-            ],
-            "failed_manoeuvres": dict(stats["failed_manoeuvres"]),
-            "refused": refused,
-        }  # fmt: skip
-        Path(a.json).write_text(json.dumps(data, indent=1))
+        _write_json(a.json, a, stats, refused, wall, cpu)
     return 1 if stats["non_finite"] else 0
 
 

@@ -84,50 +84,122 @@ def _pct(a: float, b: float) -> str:
     return f"{(a - b) / b * 100:+.3f} %"
 
 
-def to_markdown(rows, scatter=None) -> str:
+_HEADER = [
+    "# Step-size convergence study",
+    "",
+    "Produced by `python -m studies.convergence_study` (fixed-step integration, see "
+    "`abs_gym/physics/integrate.py`). For each run: braking distance d and peak wheel force "
+    "F (max |F_x| over the four wheels after the brake application); the change columns "
+    "give the relative change from the previous (twice larger) step. Criterion: "
+    "halving the step changes the straight-line d by < 0.5 % and F by < 1 %.",
+    "",
+    f"Default step chosen: **dt = {DEFAULT_DT * 1e3:g} ms** for all three tyre models.",
+    "",
+    "| manoeuvre | surface | ABS | tyre model | dt [ms] | d [m] | change d | F [N] | change F "
+    f"| F above {V_HIGH:g} m/s [N] | change | wall [s] |",
+    "|---|---|---|---|---|---|---|---|---|---|---|---|",
+]
+
+_NOTES = [
+    "",
+    "**Open loop (the plant: vehicle, tyres, brakes, modulator)**: at 1 ms every tyre model "
+    "changes the straight-line braking distance by far less than 0.5 % and the peak wheel "
+    "force by less than 1 % when the step is halved (the criterion above, used to choose "
+    "the step); the open-loop turn passes as well.",
+    "",
+    "**Step-pressure test (Fig. 18 set-up)** and **low speed**: the distance converges; the "
+    "peak wheel force over the whole run is reached in the last pulses near standstill "
+    "(about 1 m/s), where the lightly damped wheel-tyre oscillation excited by the pulses "
+    "makes its amplitude sensitive to small phase differences; the column 'F above "
+    f"{V_HIGH:g} m/s' gives the peak over the part of the run above that speed.",
+    "",
+    "**Closed loop with the Bosch ABS**: the braking distance is not a smooth function of "
+    "dt. The controller is event-driven (threshold crossings sampled every 2 ms ECU period, "
+    "valve commands switching between -1/0/+1), so a round-off-sized change of the wheel "
+    "speed can move one threshold crossing by one ECU period and change the later sequence "
+    "of cycles; the distance then scatters from step to step without a trend. The last "
+    "table gives that scatter over six steps (all dividing the ECU period); it is the "
+    "resolution of any closed-loop comparison (e.g. between tyre models), and closed-loop "
+    "results are best reported as distributions (several steps or small perturbations of "
+    "the initial speed). A known amplifier is the low-speed end, where the string models' "
+    "wheel-tyre torsional mode is lightly damped (damping ratio U/(2 sigma omega) ~ 0.03 at "
+    "3 m/s, omega ~ 92 rad/s) and the ECU can keep releasing on the oscillating wheel speed "
+    "until its low-speed cut-out (the paper's section 5.1 observation). This is a property "
+    "of the controller/tyre interaction, not an integration error of the plant.",
+    "",
+    "Stiff states and why the step can stay at 1 ms: the contact-mass states are advanced by "
+    "the tyre layer's L-stable ROS2 scheme and the string deflections by exponential "
+    "integration (`abs_gym/physics/transient.py`), both stable at any step; the tyre sees "
+    "the slip velocity at mid-step (wheel speed predicted from the previous rim force), "
+    "which makes the staggered wheel/tyre coupling second order; the wheel spin's "
+    "brake/rolling-resistance friction is an exact stick/slip update (no chatter at "
+    "standstill, no reversal); the modulator resolves valve events inside the step; body "
+    "and unsprung masses use semi-implicit (symplectic) Euler, whose stiffest mode "
+    "(unsprung mass on tyre + spring, ~12 Hz) has omega*dt = 0.08 at 1 ms.",
+    "",
+]
+
+
+def _run_rows(scen, surf, ctrl, model, res) -> list[str]:
+    """The study table's rows of one run (one per step, each with its change from the last)."""
+    out = []
+    prev = None
+    for dt, d, f, wall, fh in res:
+        if prev is None:
+            cd = cf = ch = "-"
+        else:
+            cd, cf, ch = _pct(d, prev[0]), _pct(f, prev[1]), _pct(fh, prev[2])
+        out.append(
+            f"| {scen} | {surf} | {ctrl} | {model} | {dt * 1e3:g} | {d:.3f} | {cd} | "
+            f"{f:.1f} | {cf} | {fh:.1f} | {ch} | {wall:.2f} |"
+        )
+        prev = (d, f, fh)
+    return out
+
+
+def _verdict_row(scen, surf, ctrl, model, res) -> str | None:
+    """The verdict row of one run at the default step (None without both steps)."""
+    by_dt = {round(dt * 1e7): (d, f, fh) for dt, d, f, _, fh in res}
+    a = by_dt.get(round(DEFAULT_DT * 1e7))
+    b = by_dt.get(round(DEFAULT_DT / 2 * 1e7))
+    if not (a and b):
+        return None
+    cd = abs(b[0] - a[0]) / a[0] * 100
+    cf = abs(b[1] - a[1]) / a[1] * 100
+    ch = abs(b[2] - a[2]) / a[2] * 100
+    ok = "PASS" if (cd < 0.5 and cf < 1.0) else "FAIL"
+    if ctrl != "none":
+        ok += " (closed loop, see note)"
+    elif scen != "straight":
+        ok += " (not the criterion's manoeuvre)"
+    return f"| {scen} | {surf} | {ctrl} | {model} | {cd:.3f} % | {cf:.3f} % | {ch:.3f} % | {ok} |"
+
+
+def _scatter_table(scatter) -> list[str]:
+    """The closed-loop scatter table (:func:`closed_loop_scatter`'s rows)."""
+    dts = scatter[0][1]
     out = [
-        "# Step-size convergence study",
+        "## Closed-loop scatter (Bosch ABS, straight, dry): braking distance [m] per step",
         "",
-        "Produced by `python -m studies.convergence_study` (fixed-step integration, see "
-        "`abs_gym/physics/integrate.py`). For each run: braking distance d and peak wheel force "
-        "F (max |F_x| over the four wheels after the brake application); the change columns "
-        "give the relative change from the previous (twice larger) step. Criterion: "
-        "halving the step changes the straight-line d by < 0.5 % and F by < 1 %.",
-        "",
-        f"Default step chosen: **dt = {DEFAULT_DT * 1e3:g} ms** for all three tyre models.",
-        "",
-        "| manoeuvre | surface | ABS | tyre model | dt [ms] | d [m] | change d | F [N] | change F "
-        f"| F above {V_HIGH:g} m/s [N] | change | wall [s] |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| tyre model | " + " | ".join(f"dt {dt * 1e3:g} ms" for dt in dts) + " | mean | std |",
+        "|---|" + "---|" * (len(dts) + 2),
     ]
+    for model, _, d in scatter:
+        cells = " | ".join(f"{v:.2f}" for v in d)
+        out.append(f"| {model} | {cells} | {np.mean(d):.2f} | {np.std(d):.2f} |")
+    out.append("")
+    return out
+
+
+def to_markdown(rows, scatter=None) -> str:
+    """docs/convergence.md from :func:`study`'s rows and :func:`closed_loop_scatter`'s."""
+    out = list(_HEADER)
     verdict = []
-    for scen, surf, ctrl, model, res in rows:
-        prev = None
-        for dt, d, f, wall, fh in res:
-            if prev is None:
-                cd = cf = ch = "-"
-            else:
-                cd, cf, ch = _pct(d, prev[0]), _pct(f, prev[1]), _pct(fh, prev[2])
-            out.append(
-                f"| {scen} | {surf} | {ctrl} | {model} | {dt * 1e3:g} | {d:.3f} | {cd} | "
-                f"{f:.1f} | {cf} | {fh:.1f} | {ch} | {wall:.2f} |"
-            )
-            prev = (d, f, fh)
-        by_dt = {round(dt * 1e7): (d, f, fh) for dt, d, f, _, fh in res}
-        a = by_dt.get(round(DEFAULT_DT * 1e7))
-        b = by_dt.get(round(DEFAULT_DT / 2 * 1e7))
-        if a and b:
-            cd = abs(b[0] - a[0]) / a[0] * 100
-            cf = abs(b[1] - a[1]) / a[1] * 100
-            ch = abs(b[2] - a[2]) / a[2] * 100
-            ok = "PASS" if (cd < 0.5 and cf < 1.0) else "FAIL"
-            if ctrl != "none":
-                ok += " (closed loop, see note)"
-            elif scen != "straight":
-                ok += " (not the criterion's manoeuvre)"
-            verdict.append(
-                f"| {scen} | {surf} | {ctrl} | {model} | {cd:.3f} % | {cf:.3f} % | {ch:.3f} % | {ok} |"
-            )
+    for row in rows:
+        out += _run_rows(*row)
+        v = _verdict_row(*row)
+        if v is not None:
+            verdict.append(v)
     out += [
         "",
         f"## Verdict at the default step (dt = {DEFAULT_DT * 1e3:g} ms -> {DEFAULT_DT * 5e2:g} ms)",
@@ -136,55 +208,10 @@ def to_markdown(rows, scatter=None) -> str:
         "m/s | < 0.5 % / < 1 % |",
         "|---|---|---|---|---|---|---|---|",
         *verdict,
-        "",
-        "**Open loop (the plant: vehicle, tyres, brakes, modulator)**: at 1 ms every tyre model "
-        "changes the straight-line braking distance by far less than 0.5 % and the peak wheel "
-        "force by less than 1 % when the step is halved (the issue's criterion, used to choose "
-        "the step); the open-loop turn passes as well.",
-        "",
-        "**Step-pressure test (Fig. 18 set-up)** and **low speed**: the distance converges; the "
-        "peak wheel force over the whole run is reached in the last pulses near standstill "
-        "(about 1 m/s), where the lightly damped wheel-tyre oscillation excited by the pulses "
-        "makes its amplitude sensitive to small phase differences; the column 'F above "
-        f"{V_HIGH:g} m/s' gives the peak over the part of the run above that speed.",
-        "",
-        "**Closed loop with the Bosch ABS**: the braking distance is not a smooth function of "
-        "dt. The controller is event-driven (threshold crossings sampled every 2 ms ECU period, "
-        "valve commands switching between -1/0/+1), so a round-off-sized change of the wheel "
-        "speed can move one threshold crossing by one ECU period and change the later sequence "
-        "of cycles; the distance then scatters from step to step without a trend. The last "
-        "table gives that scatter over six steps (all dividing the ECU period); it is the "
-        "resolution of any closed-loop comparison (e.g. between tyre models), and closed-loop "
-        "results are best reported as distributions (several steps or small perturbations of "
-        "the initial speed). A known amplifier is the low-speed end, where the string models' "
-        "wheel-tyre torsional mode is lightly damped (damping ratio U/(2 sigma omega) ~ 0.03 at "
-        "3 m/s, omega ~ 92 rad/s) and the ECU can keep releasing on the oscillating wheel speed "
-        "until its low-speed cut-out (the paper's section 5.1 observation). This is a property "
-        "of the controller/tyre interaction, not an integration error of the plant.",
-        "",
-        "Stiff states and why the step can stay at 1 ms: the contact-mass states are advanced by "
-        "the tyre layer's L-stable ROS2 scheme and the string deflections by exponential "
-        "integration (`abs_gym/physics/transient.py`), both stable at any step; the tyre sees "
-        "the slip velocity at mid-step (wheel speed predicted from the previous rim force), "
-        "which makes the staggered wheel/tyre coupling second order; the wheel spin's "
-        "brake/rolling-resistance friction is an exact stick/slip update (no chatter at "
-        "standstill, no reversal); the modulator resolves valve events inside the step; body "
-        "and unsprung masses use semi-implicit (symplectic) Euler, whose stiffest mode "
-        "(unsprung mass on tyre + spring, ~12 Hz) has omega*dt = 0.08 at 1 ms.",
-        "",
+        *_NOTES,
     ]
     if scatter:
-        dts = scatter[0][1]
-        out += [
-            "## Closed-loop scatter (Bosch ABS, straight, dry): braking distance [m] per step",
-            "",
-            "| tyre model | " + " | ".join(f"dt {dt * 1e3:g} ms" for dt in dts) + " | mean | std |",
-            "|---|" + "---|" * (len(dts) + 2),
-        ]
-        for model, _, d in scatter:
-            cells = " | ".join(f"{v:.2f}" for v in d)
-            out.append(f"| {model} | {cells} | {np.mean(d):.2f} | {np.std(d):.2f} |")
-        out.append("")
+        out += _scatter_table(scatter)
     return "\n".join(out)
 
 
