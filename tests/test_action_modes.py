@@ -105,7 +105,7 @@ def _bosch_and_zero_residual(opts, seed=1000, **kw):
     "opts, kw",
     [
         ({"tyre_model": "contact_mass", "surface": "dry", "manoeuvre": "straight"}, {}),
-        # the case: up to 7 % apart on low friction through the pressure-rate path
+        # the case that was up to 7 % apart on low friction through the pressure-rate path
         ({"tyre_model": "stretched_string", "surface": "snow", "manoeuvre": "turn"}, {}),
         ({"tyre_model": "modified_string", "surface": "wet", "manoeuvre": "straight",
           "speed": 120 / 3.6}, {}),

@@ -175,7 +175,7 @@ def test_derived_tyre_files_follow_the_scaling_laws():
         rho = fz / c["VERTICAL_STIFFNESS"]
         assert r0 - rho < float(effective_radius(t, fz)) < r0 - rho / 3
     # the effective radii at the BMW's front static wheel load: the default's 0.334 m (the
-    # ECU's r_nominal) and the 0.305 m for the 205/60R15
+    # ECU's r_nominal) and the expected 0.305 m for the 205/60R15
     from abs_gym.params.vehicle import default_vehicle
 
     fz = float(default_vehicle().static_wheel_loads[0])

@@ -198,7 +198,7 @@ def test_tyre_size_change_moves_the_shipped_policy_no_more_than_the_physics(surf
     (d0, b0), (d1, b1) = out["default"], out["small"]
     assert d1 < b1  # still shorter than Bosch on the small tyre
     assert abs(d1 / d0 - 1) <= max(abs(b1 / b0 - 1), 0.01)
-    # the uncalibrated ECU: the failure of the issue (> 1.5 x Bosch)
+    # the uncalibrated ECU: the failure this calibration fixes (> 1.5 x Bosch)
     assert out["uncalibrated"][0] > 1.5 * b1
     # the adapting ECU recovers the calibrated result within 1 %
     assert out["adapted"][0] == pytest.approx(d1, rel=0.01)

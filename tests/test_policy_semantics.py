@@ -61,7 +61,7 @@ def test_shipped_policy_records_its_semantics(shipped):
     "kw, names",
     [
         ({}, ["action_mode"]),  # the plant's default mode: pressure rate every 2 ms
-        ({"action_mode": "slip_target"}, ["slip_target_mid"]),  # the 1.6 x Bosch case
+        ({"action_mode": "slip_target"}, ["slip_target_mid"]),  # the class's own mid: 1.6 x Bosch
         ({"action_mode": "slip_target", "slip_target_mid": 0.1, "decision_period": 0.002},
          ["decision_period"]),
         ({"action_mode": "slip_target", "slip_target_mid": 0.1, "slip_target_max": 0.3},

@@ -17,9 +17,7 @@ from abs_gym.sim import r13h as R
 from abs_gym.sim.driver import DriverParams, LaneKeepingDriver
 from abs_gym.sim.scenarios import Scenario
 from abs_gym.sim.simulator import Simulator
-
-G = 9.81
-
+from abs_gym.units import G
 
 # ---- the measurement helpers against analytic traces ------------------------------------------
 
@@ -97,7 +95,7 @@ def test_bosch_passes_and_no_abs_fails_the_r13h_suite_in_time(tmp_path, capsys):
     bosch = data["contact_mass/bosch"]
     none = data["contact_mass/none"]
     for d in (bosch, none):
-        assert d["suite_time_s"] < 60.0  # the budget for one controller
+        assert d["suite_time_s"] < 60.0  # the suite's budget for one controller
     for name, res in bosch["scenarios"].items():
         assert res["passed"] is True, (name, res["metrics"])
         assert res["metrics"]["passed"] is True

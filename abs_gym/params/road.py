@@ -272,7 +272,7 @@ class FrictionMap:
 class RoadProfile:
     """An ISO 8608 road profile (module docstring).
 
-    iso_class : "A".."H" (the issue's classes A-D: smooth motorway to poor road)
+    iso_class : "A".."H" (A-D are the usual ones: smooth motorway to poor road)
     seed : int seed of the random phases (same seed -> the same road)
     length : [m] length of the periodic grid (the road repeats beyond it)
     dx : [m] grid spacing

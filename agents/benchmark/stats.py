@@ -37,7 +37,7 @@ from abs_gym.errors import ConfigError
 BOOTSTRAP_REPS = 2000
 BOOTSTRAP_SEED = 0
 CI_SIZE = 0.95
-#: the fewest training seeds the issue asks statistics over
+#: the fewest training seeds the benchmark reports statistics over
 MIN_SEEDS = 5
 
 

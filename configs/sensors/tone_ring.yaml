@@ -2,7 +2,7 @@
 # (SI unless a key has a unit suffix: _ms -> s). Model: abs_gym.physics.sensors; the ideal
 # sensor (the package default, kind: ideal) reads the true wheel spin.
 kind: tone_ring
-# Teeth of the ring. Passenger-car ABS rings have 40-100 teeth; 48 is the issue's default and a
+# Teeth of the ring. Passenger-car ABS rings have 40-100 teeth; 48 is the default here and a
 # common count (e.g. a 44-tooth ring and an active sensor of 1-2000 Hz in a Hyundai workshop
 # manual's specification table). At 48 teeth one edge per 7.5 deg of wheel rotation: at
 # 70 km/h (58 rad/s) 445 edges/s, ~0.9 per 2 ms ECU period; at 5 km/h one edge every 31 ms.
