@@ -12,9 +12,8 @@ from abs_gym.params.abs import BoschAbsParams, default_bosch_abs
 from abs_gym.params.loading import from_mapping, replace
 from abs_gym.physics import abs_bosch as K
 from abs_gym.sim.controllers import BoschAbs
+from abs_gym.units import G
 from tests.reference.abs_np import BoschAbsRef, LowPassDiffRef
-
-G = 9.81
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from abs_gym.errors import ConfigError
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.params.surface import friction_scale, load_surface
 from abs_gym.params.tir import default_tyre
 from abs_gym.physics.magic_formula import mf_effective_radius, mf_forces
@@ -19,7 +20,7 @@ from abs_gym.tyre.rig import (
 )
 
 U70 = 70.0 / 3.6
-MODELS = ("stretched_string", "modified_string", "contact_mass")
+MODELS = TYRE_MODELS
 
 
 def test_unknown_model_names_valid_ones():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from abs_gym.errors import ConfigError, SimulationError
+from abs_gym.params.enums import TYRE_MODELS
 from abs_gym.physics import state as S
 from abs_gym.physics.body import PV_IW
 from abs_gym.physics.integrate import interp_program, step_one
@@ -234,7 +235,7 @@ def test_parallel_batch_equals_serial_batch_bitwise():
         b.configure(
             i,
             ("straight", "turn", "step_pressure")[i % 3],
-            ("stretched_string", "modified_string", "contact_mass")[i // 3],
+            TYRE_MODELS[i // 3],
             "wet",
             abs_on=(i % 2 == 0),
         )

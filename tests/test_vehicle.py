@@ -20,8 +20,7 @@ from abs_gym.physics.magic_formula import mf_cornering_stiffness, mf_effective_r
 from abs_gym.physics.road import R_HEADER
 from abs_gym.sim.scenarios import PROGRAM_LEN, Scenario, straight
 from abs_gym.sim.simulator import Simulator, resolve_controller
-
-G = 9.81
+from abs_gym.units import G
 
 
 @pytest.fixture(scope="module")
