@@ -171,9 +171,10 @@ def _distance(policy, env, surface):
 
 @pytest.mark.parametrize("surface", ["dry", "wet"])
 def test_tyre_size_change_moves_the_shipped_policy_no_more_than_the_physics(surface):
-    """The issue's case: the shipped policy on a smaller tyre stopped in 57.3 / 72.8 m against
-    Bosch's 25.8 / 42.6 m with the uncalibrated ECU. Calibrated, its distance moves by no more
-    than the Bosch ABS's does (the physics of the smaller tyre), and it stays shorter than Bosch."""
+    """The case the calibration fixes: the shipped policy on a smaller tyre stopped in 57.3 /
+    72.8 m against Bosch's 25.8 / 42.6 m with the uncalibrated ECU. Calibrated, its distance
+    moves by no more than the Bosch ABS's does (the physics of the smaller tyre), and it stays
+    shorter than Bosch."""
     pytest.importorskip("stable_baselines3")
     from agents.evaluate import resolve_policy
 

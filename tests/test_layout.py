@@ -2,8 +2,8 @@
 (docs/architecture.md, "Where things are") true to the tree. Read with ast, nothing imported.
 
 * No module of ``abs_gym`` or ``agents`` outside ``abs_gym/physics/`` (numba kernels only) is
-  longer than :data:`MODULE_LINES` lines, and no function outside the numba kernels longer than
-  :data:`FUNCTION_LINES` lines, except the entries of the allow-lists below, each with its
+  longer than :data:`MODULE_LINES` lines, and no function outside the numba kernels (also of
+  ``studies`` and ``scripts``) longer than :data:`FUNCTION_LINES` lines, except the entries of the allow-lists below, each with its
   reason; an entry that no longer needs its exception fails too (the lists only shrink).
 * Every module of the two packages is named in the map's table, in the row of its folder, and
   every module the table names exists there.
@@ -17,6 +17,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("abs_gym", "agents")
+#: also held to the function size (their modules are measurements: studies/batch_soa.py is a
+#: numba prototype of the step, kernels like physics/)
+SCRIPTS = ("studies", "scripts")
 MODULE_LINES = 500
 FUNCTION_LINES = 80
 #: decorators of the numba kernels (``numba.njit``, ``abs_gym.physics.jit.njit`` / ``entry``)
@@ -28,9 +31,9 @@ LONG_MODULES: dict[str, str] = {}
 LONG_FUNCTIONS: dict[str, str] = {}
 
 
-def _modules() -> list[Path]:
+def _modules(tops=PACKAGES) -> list[Path]:
     out = []
-    for top in PACKAGES:
+    for top in tops:
         out += [p for p in (ROOT / top).rglob("*.py") if "__pycache__" not in p.parts]
     return sorted(out)
 
@@ -76,7 +79,7 @@ def long_modules() -> dict[str, int]:
 
 def long_functions() -> dict[str, int]:
     out = {}
-    for p in _modules():
+    for p in _modules(PACKAGES + SCRIPTS):
         if _rel(p).startswith("abs_gym/physics/"):
             continue
         tree = ast.parse(p.read_text(), str(p))
@@ -227,7 +230,9 @@ def test_save_png_writes_a_palette_png(tmp_path):
 
 # ---- no tracker numbers ----------------------------------------------------------------------
 
-_ISSUE = re.compile(r"\bissues?[ -]#?\d+", re.I)
+_ISSUE = re.compile(
+    r"\bissues?[ -]#?\d+|\bthe issue[']s\b", re.I
+)  # "issue N", or the issue as a reference
 #: files still to be worded without tracker numbers: path -> why they are not yet
 ISSUE_REFS_LEFT: dict[str, str] = {}
 
@@ -245,7 +250,7 @@ def test_no_tracker_numbers_in_code_and_docs():
         if _ISSUE.search(p.read_text(errors="replace")):
             found.add(rel)
     new = sorted(found - set(ISSUE_REFS_LEFT))
-    assert not new, f"tracker numbers ('issue N') in {new}: say what they mean instead"
+    assert not new, f"tracker references in {new}: say what they mean instead"
     stale = sorted(set(ISSUE_REFS_LEFT) - found)
     assert not stale, f"no tracker numbers left in {stale}: drop them from ISSUE_REFS_LEFT"
 
