@@ -404,9 +404,6 @@ class Plant(NamedTuple):
     qa: np.ndarray  # BoschAbsParams.pack() (read only when rs[RS_ABS_ON])
     road: np.ndarray  # the packed friction map and road profile (physics.road)
     qs: np.ndarray  # the packed sensors and faults (params.sensors.pack_row)
-    p: np.ndarray
-    q: np.ndarray
-    qb: np.ndarray
 
 
 @njit(cache=True)
