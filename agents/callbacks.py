@@ -9,7 +9,7 @@ from pathlib import Path
 
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
-from agents.config import TrainConfig
+from agents.config import EvalConfig, TrainConfig
 from agents.evaluate import SB3Policy, evaluate_policy, summarise
 from agents.policy_io import find_policy_io
 from agents.run_files import save_model
@@ -116,7 +116,7 @@ class BoschEvalCallback(BaseCallback):
         cfg = self.cfg
         episodes = list(rows)
         rows = summarise(rows)
-        sc = validation_scores(rows, self._bosch_rows())
+        sc = validation_scores(rows, self._bosch_rows(), cfg.eval.lateral_goal)
         ratio = sc["distance_vs_bosch"]
         eff = sum(r["friction_limit_ratio"] for r in rows) / len(rows)
         lat = max(r["max_lateral_deviation_m"] for r in rows)
@@ -136,6 +136,8 @@ class BoschEvalCallback(BaseCallback):
             "lateral_vs_bosch": sc["lateral_vs_bosch"],
             "cells_missing_goals": sc["cells_missing_goals"],
         }
+        if cfg.eval.lateral_goal != EvalConfig.lateral_goal:
+            entry["lateral_goal"] = cfg.eval.lateral_goal
         if cfg.eval.plants != "default":
             pairs = episode_pairs(episodes, self._bosch_episodes)
             entry["plants"] = cfg.eval.plants

@@ -121,6 +121,10 @@ class EvalConfig:
     #: of validation cells longer than Bosch or, in a turn, beyond 1.1 x its lateral deviation,
     #: then "total" (agents.scores.validation_scores)
     criterion: str = "total"
+    #: a validation turn cell misses its lateral goal beyond this factor of the Bosch ABS's
+    #: deviation (criterion "goals"; the benchmark's goal is agents.scores.LATERAL_GOAL = 1.1: a
+    #: smaller factor keeps a margin, the three episodes a cell being a small sample of it)
+    lateral_goal: float = 1.1
     #: run the evaluations (and the final table's Bosch and oracle rows) in a second process
     #: while training goes on (:mod:`agents.background`); the same rows
     background: bool = False
@@ -141,6 +145,8 @@ class EvalConfig:
             raise ConfigError(
                 f"eval.criterion must be one of {', '.join(EVAL_CRITERIA)}, got {self.criterion!r}"
             )
+        if not (isinstance(self.lateral_goal, (int, float)) and 0.5 <= self.lateral_goal <= 2.0):
+            raise ConfigError(f"eval.lateral_goal must be in [0.5, 2], got {self.lateral_goal!r}")
         if self.speed_kmh is not None and not (
             len(self.speed_kmh) == 2 and 10 < self.speed_kmh[0] <= self.speed_kmh[1] <= 200
         ):

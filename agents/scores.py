@@ -371,13 +371,16 @@ LATERAL_GOAL = 1.1
 LATERAL_GOAL_FLOOR = 0.25
 
 
-def validation_scores(rows: list[dict], bosch: list[dict]) -> dict:
+def validation_scores(
+    rows: list[dict], bosch: list[dict], lateral_goal: float = LATERAL_GOAL
+) -> dict:
     """Learned vs Bosch on the same validation cells (``summarise`` rows, matched by tyre model
     x surface x manoeuvre): ``distance_vs_bosch`` = summed braking distance learned / Bosch,
     ``worst_cell_vs_bosch`` = the largest per-cell ratio, ``cells_vs_bosch`` = every cell's
     ratio (key ``tyre/surface/manoeuvre``), ``lateral_vs_bosch`` = each turn cell's max lateral
     deviation over Bosch's (at least :data:`LATERAL_GOAL_FLOOR`), ``cells_missing_goals`` =
-    the cells longer than Bosch plus the turn cells beyond :data:`LATERAL_GOAL` x its deviation,
+    the cells longer than Bosch plus the turn cells beyond ``lateral_goal`` (default
+    :data:`LATERAL_GOAL`; ``eval.lateral_goal``) x its deviation,
     ``goals_score`` = that count + ``distance_vs_bosch`` (criterion ``"goals"``: a checkpoint
     that meets both goals in more cells ranks first, the shorter one among equals)."""
 
@@ -397,7 +400,7 @@ def validation_scores(rows: list[dict], bosch: list[dict]) -> dict:
         for r in rows
         if key(r) in lat_ref
     }
-    missed = sum(v > 1.0 for v in cells.values()) + sum(v > LATERAL_GOAL for v in lat.values())
+    missed = sum(v > 1.0 for v in cells.values()) + sum(v > lateral_goal for v in lat.values())
     total = sum(got.values()) / sum(ref.values())
     return {
         "distance_vs_bosch": total,

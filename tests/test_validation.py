@@ -16,8 +16,11 @@ from agents.config import load_train_config
 from agents.evaluate import evaluate_policy, make_eval_env, resolve_policy, run_episode
 from agents.validation import train_plants, validation_suite
 
-ROBUST = "configs/train/robust.yaml"
+#: the first robust recipe (validation on the default plant), its variant with the validation on
+#: the train plants, and the robust recipe (that variant, the checkpoint kept by the goals)
+ROBUST_V1 = "configs/train/robust_v1.yaml"
 VALPLANTS = "configs/train/robust_valplants.yaml"
+ROBUST = "configs/train/robust.yaml"
 
 #: a small config: two plants (the default, a smaller tyre with tone rings), flat and A roads
 SMALL_YAML = """
@@ -55,7 +58,7 @@ def _small(tmp_path, plants="train", extra=""):
 def test_off_is_the_default_plant_suite():
     """The default (``plants: default``): the suite is benchmark_suite's, case for case, with
     no plant, no reset options, and the rows carry no plant or road (as before the option)."""
-    cfg = load_train_config(ROBUST)
+    cfg = load_train_config(ROBUST_V1)
     assert cfg.eval.plants == "default"
     ev = cfg.eval
     suite = validation_suite(ev, cfg.env)
@@ -110,10 +113,46 @@ def test_train_cycles_over_the_plants_and_draws_the_roads():
 
 
 def test_the_variant_config_is_robust_plus_the_option():
-    """configs/train/robust_valplants.yaml is robust.yaml with ``eval.plants: train``, no more."""
-    a, b = load_train_config(ROBUST), load_train_config(VALPLANTS)
+    """configs/train/robust_valplants.yaml is robust_v1.yaml with ``eval.plants: train``, no more."""
+    a, b = load_train_config(ROBUST_V1), load_train_config(VALPLANTS)
     assert b.eval.plants == "train"
     assert dataclasses.replace(b, eval=dataclasses.replace(b.eval, plants="default")) == a
+
+
+def test_the_robust_recipe_is_the_variant_kept_by_the_goals():
+    """configs/train/robust.yaml is robust_valplants.yaml with the checkpoint kept by the
+    validation goals (``criterion: goals``, ``lateral_goal: 1.05``), no more."""
+    a, b = load_train_config(VALPLANTS), load_train_config(ROBUST)
+    assert (b.eval.plants, b.eval.criterion, b.eval.lateral_goal) == ("train", "goals", 1.05)
+    assert a.eval.lateral_goal == 1.1
+    ev = dataclasses.replace(b.eval, criterion=a.eval.criterion, lateral_goal=1.1)
+    assert dataclasses.replace(b, eval=ev) == a
+
+
+def test_lateral_goal_sets_the_validation_margin(tmp_path):
+    """``eval.lateral_goal``: a validation turn beyond that factor of Bosch's deviation misses
+    its goal (the default 1.1, the benchmark's); out of [0.5, 2] is an error."""
+    from agents.scores import validation_scores
+
+    def rows(d, lat, name):
+        return [
+            {
+                "tyre_model": "t",
+                "surface": "snow",
+                "manoeuvre": "turn",
+                "policy": name,
+                "braking_distance_m": d,
+                "max_lateral_deviation_m": lat,
+            }
+        ]
+
+    got, ref = rows(90.0, 5.4, "learned"), rows(93.0, 5.0, "bosch")
+    assert validation_scores(got, ref)["cells_missing_goals"] == 0  # 1.08 x: within 1.1
+    assert validation_scores(got, ref, 1.05)["cells_missing_goals"] == 1
+    assert validation_scores(got, ref, 1.05)["goals_score"] == pytest.approx(1 + 90 / 93)
+    assert _small(tmp_path).eval.lateral_goal == 1.1
+    with pytest.raises(ConfigError, match="eval.lateral_goal must be in"):
+        _small(tmp_path, extra="  lateral_goal: 0.1\n")
 
 
 @pytest.mark.parametrize(

@@ -17,8 +17,12 @@
 #   r the yaw rate, U c the path's): a local signal that keeps the turn on its line on every
 #   seed (without it the snow turns ended 1.1-1.9 x the Bosch ABS's lateral deviation; the
 #   lateral-deviation terms tried made seeds fall into a slow mode: docs/robust.md).
-# The kept checkpoint is chosen on validation episodes (eval: 3 a cell at 60-80 km/h, seed
-# 10000), never on the test cells. Results per training seed: docs/robust.md.
+# The kept checkpoint is chosen on validation episodes, never on the test cells: 3 a cell at
+# 60-80 km/h, seed 10000, spread over the eight plants and the roads above (eval.plants: train,
+# agents.validation), Bosch on the very same episodes; kept is the checkpoint that misses the
+# fewest validation goals (a cell longer than Bosch; a turn beyond 1.05 x Bosch's lateral
+# deviation: a margin below the benchmark's 1.1), the shortest (summed distance / Bosch) among
+# equals. Results per training seed: docs/robust.md.
 algo: ppo
 total_timesteps: 400000     # decisions (10 ms each), summed over the envs
 n_envs: 64                  # 8 per plant
@@ -59,6 +63,9 @@ eval:
   manoeuvres: [straight, turn]
   speed_kmh: [60, 80]      # validation episodes (3 speeds a cell), not the 70 km/h test ones
   background: true         # evaluations in a second process beside the training (same rows)
+  plants: train            # validation on env.plants x env.extra.road (agents.validation)
+  criterion: goals         # keep the checkpoint missing the fewest validation goals, then the shortest
+  lateral_goal: 1.05       # a validation turn misses its goal beyond 1.05 x Bosch's deviation
 learner:
   slip_features: false      # the env's observation already has the ECU slip estimates
   speed_observer: false     # ... and the ECU speed estimate
