@@ -1,3 +1,7 @@
+# The first robust recipe (the robust recipe until 2026-12-25; docs/robust.md, "The first
+# recipe"): configs/train/robust.yaml with the validation on the default plant and the checkpoint
+# with the smallest summed distance / Bosch kept. Its seed 1 missed the lateral and test_out goals.
+#
 # The robust recipe: default.yaml's PPO from scratch (the main id's task: slip targets every
 # 10 ms, the env's potential-based shaping), trained across the benchmark's train split
 # (agents.benchmark.splits.TRAIN; docs/benchmark.md) instead of one plant:

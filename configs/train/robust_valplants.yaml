@@ -1,12 +1,13 @@
-# The robust recipe with the validation episodes on the training plants and roads: a full copy
-# of configs/train/robust.yaml (the config loader has no inheritance) that differs ONLY in
+# The first robust recipe with the validation episodes on the training plants and roads: a full
+# copy of configs/train/robust_v1.yaml (the config loader has no inheritance) that differs ONLY in
 # `eval.plants: train` (the last line of `eval`): each validation episode runs on one of the
 # eight env.plants below (cycled over the episodes of a cell) on a road drawn from
 # env.extra.road with the eval seed, Bosch on the same episodes (agents.validation); the same
-# 54 episodes per evaluation as robust.yaml. Five seeds (docs/robust.md, "Validation on the
+# 54 episodes per evaluation as robust_v1.yaml. Five seeds (docs/robust.md, "Validation on the
 # train plants"): test_in 18/18 and test_out >= 31/34 no longer than Bosch on every seed, the
-# turns within 1.1 x Bosch's lateral deviation on four of five. tests/test_validation.py checks that the two files differ
-# in that key only.
+# turns within 1.1 x Bosch's lateral deviation on four of five. The robust recipe
+# (configs/train/robust.yaml) is this file + the checkpoint kept by the validation goals.
+# tests/test_validation.py checks that the files differ in those keys only.
 #
 # The robust recipe: default.yaml's PPO from scratch (the main id's task: slip targets every
 # 10 ms, the env's potential-based shaping), trained across the benchmark's train split

@@ -1,7 +1,7 @@
 algo: ppo
 total_timesteps: 400000
 n_envs: 64
-seed: 2
+seed: 3
 normalize_obs: true
 normalize_reward: true
 checkpoint_freq: 50000
@@ -59,8 +59,10 @@ eval:
   speed_kmh:
   - 60
   - 80
-  criterion: total
-  background: false
+  criterion: goals
+  lateral_goal: 1.05
+  background: true
+  plants: train
 learner:
   slip_features: false
   action: rate
