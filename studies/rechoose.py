@@ -81,7 +81,7 @@ def rechoose(run: Path, criterion: str, episodes: int | None = None) -> dict:
     hist = []
     for n in _checkpoints(run):
         rows = summarise(evaluate_policy(_policy(run, n, io), suite, env_kwargs=ekw))
-        sc = validation_scores(rows, bosch)
+        sc = validation_scores(rows, bosch, ev.lateral_goal)  # the run's own validation goals
         hist.append({"num_timesteps": n, **sc})
         print(
             f"{run} {n:>7d}: total {sc['distance_vs_bosch']:.3f} "
