@@ -230,3 +230,37 @@ def test_env_lead_in_runs_through_the_env_kernel_bit_for_bit():
     np.testing.assert_array_equal(x1, x2)
     with pytest.raises(ValueError):
         LeadIn(env.core.n_obs)(*([None] * 14), np.zeros(1), 0.001, 1, None)
+
+
+def test_source_hash_changes_with_any_module_of_the_tree(tmp_path):
+    """The cache key's source hash (``jit.source_hash``): a change in a helper's module (not the
+    kernel's own file) gives a new key; the same sources the same key wherever they lie."""
+    for root in (tmp_path / "a", tmp_path / "b"):
+        (root / "physics").mkdir(parents=True)
+        (root / "kernel.py").write_text("def k(x):\n    return h(x)\n")
+        (root / "physics" / "helper.py").write_text("def h(x):\n    return 2 * x\n")
+    h0 = jit.source_hash(tmp_path / "a")
+    assert h0 == jit.source_hash(tmp_path / "b")
+    (tmp_path / "a" / "physics" / "helper.py").write_text("def h(x):\n    return 3 * x\n")
+    assert jit.source_hash(tmp_path / "a") != h0
+    assert jit.package_hash() == jit.source_hash(jit._PACKAGE)
+
+
+def _cached_twice(x):
+    return 2.0 * x
+
+
+def test_cache_entries_are_keyed_on_the_package_sources(tmp_path, monkeypatch):
+    """A kernel's cache entry is loaded only by a process whose package sources hash the same:
+    an entry saved under another hash (a stale one, from before an edit of a callee's module)
+    is a miss."""
+    from numba.core import config
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    k = jit.entry(_cached_twice)
+    assert isinstance(k._cache, jit._PackageCache)
+    assert k(2.0) == 4.0
+    (sig,) = k.overloads
+    assert k._cache.load_overload(sig, k.targetctx) is not None
+    monkeypatch.setattr(jit, "package_hash", lambda: "another tree")
+    assert k._cache.load_overload(sig, k.targetctx) is None

@@ -27,8 +27,13 @@ The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 
 from __future__ import annotations
 
+import functools
+import hashlib
+from pathlib import Path
+
 import numba
 from numba import types
+from numba.core.caching import FunctionCache
 from numba.core.codegen import JITCodeLibrary, JITCPUCodegen
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import LoweringPass, register_pass
@@ -39,6 +44,37 @@ from numba.extending import intrinsic
 __all__ = ["entry", "njit", "nonliteral"]
 
 _ENTRY_DEFAULTS = {"cache": True, "no_cfunc_wrapper": True}
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def source_hash(root: Path) -> str:
+    """A hash of every ``.py`` file under ``root``: their paths relative to it and contents."""
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(b"\0")
+        h.update(f.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+@functools.cache
+def package_hash() -> str:
+    """:func:`source_hash` of the package, computed once per process (~100 files, ~20 ms).
+    Part of each kernel's cache key (:class:`_PackageCache`): numba keys an entry on the stamp
+    of the kernel's own source file only, so a change in a module of its callees (a helper, a
+    constant) left a stale entry."""
+    return source_hash(_PACKAGE)
+
+
+class _PackageCache(FunctionCache):
+    """numba's per-function disk cache with :func:`package_hash` in the index key: an entry
+    compiled from other sources of any package module (a callee's, a constant's) is not
+    loaded."""
+
+    def _index_key(self, sig, codegen):
+        return super()._index_key(sig, codegen) + (package_hash(),)
 
 
 class _LinkOnlyLibrary(JITCodeLibrary):
@@ -136,7 +172,7 @@ def _decorate(fn, options, helper: bool):
     if not helper or opts.get("parallel"):
         disp = numba.njit(**opts)(fn)
         if cache:
-            disp.enable_caching()
+            disp._cache = _PackageCache(fn)
         return disp
     literal_args = opts.pop("literal_args", False)
     opts["no_cpython_wrapper"] = True
