@@ -264,3 +264,66 @@ def test_cache_entries_are_keyed_on_the_package_sources(tmp_path, monkeypatch):
     assert k._cache.load_overload(sig, k.targetctx) is not None
     monkeypatch.setattr(jit, "package_hash", lambda: "another tree")
     assert k._cache.load_overload(sig, k.targetctx) is None
+
+
+_IR_MODULE = """
+import hashlib, json, sys
+import numpy as np
+from abs_gym.physics import jit
+from abs_gym.physics.fastmath import sincos_f
+
+@jit.njit
+def h(x, k):
+    s = 0.0
+    for i in range(x.shape[0]):
+        a, b = sincos_f(x[i] * k)
+        s += a * b + x[i] / (1.0 + a * a)
+    return s
+
+@jit.entry
+def a(x):
+    return h(x, 0.5)
+
+@jit.entry(cache=False)
+def b(x):
+    return h(x, 1.5) - 1.0
+
+x = np.linspace(-3.0, 3.0, 101)
+if sys.argv[1] == "a":
+    a(x)
+out = {"b": float(b(x)).hex(), "hits": sum(h._cache_hits.values()),
+       "asm": hashlib.sha256(b.inspect_asm(b.signatures[0]).encode()).hexdigest(),
+       "link_only": type(next(iter(h.overloads.values())).library) is jit._LinkOnlyLibrary}
+print("OUT " + json.dumps(out))
+"""
+
+
+def test_helper_ir_cache_round_trip(tmp_path):
+    """A helper's cache entry holds its optimised IR: a process that compiles a new caller loads
+    it (no typing or lowering of the helper) and the caller's machine code and result are those
+    of a process that compiled the helper itself."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "irmod.py").write_text(_IR_MODULE)
+
+    def run(cache, *args):
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), ABS_GYM_QUIET_COMPILE="1")
+        env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")])
+        r = subprocess.run(
+            [sys.executable, str(tmp_path / "irmod.py"), *args],
+            env=env, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        (line,) = [s for s in r.stdout.splitlines() if s.startswith("OUT ")]
+        return json.loads(line[4:])
+
+    shared = tmp_path / "cache"
+    first = run(shared, "a")  # compiles h (and a), saves h's IR
+    loaded = run(shared, "b")  # compiles b only: h from the cache
+    fresh = run(tmp_path / "fresh", "b")  # h compiled in-process
+    assert first["hits"] == 0 and fresh["hits"] == 0
+    assert loaded["hits"] == 1 and loaded["link_only"] and fresh["link_only"]
+    assert loaded["b"] == fresh["b"]
+    assert loaded["asm"] == fresh["asm"]
