@@ -36,7 +36,6 @@ import math
 
 import numpy as np
 
-from abs_gym import _background
 from abs_gym.errors import ConfigError
 from abs_gym.params import loading
 from abs_gym.params.brakes import BrakeParams, default_brakes
@@ -190,8 +189,6 @@ class Simulator:
         dt=DEFAULT_DT,
         friction_scaling: str = DEFAULT_FRICTION_SCALING,
     ):
-        # a cold start compiles the vehicle step in a second process meanwhile
-        _background.start()
         self.vehicle: VehicleParams = loading.resolve_params(
             vehicle, VehicleParams, default_vehicle, load_vehicle, "vehicle"
         )
