@@ -8,12 +8,9 @@ Two decorators, neither with a C callback (``cfunc``) wrapper, which nothing her
   wrapper, and to LLVM IR only (:class:`_LinkOnlyLibrary`): numba links a callee's IR into
   each caller and compiles the caller's whole module to machine code, so a helper's own
   machine code was never executed -- yet generating it (and the wrapper) was a large part of
-  the cold start (docs/performance.md, "The cold start"). A helper's cache entry holds its
-  optimised IR (with its callees' linked in), no machine code: a warm start loads no helper
-  (its callers' entries hold the machine code), and a process that compiles a new caller loads
-  the helpers under it instead of typing and lowering them again (the same IR, so the same
-  machine code; the background compile of :mod:`abs_gym._background` relies on it). Every
-  entry's key holds a hash of the package's sources (:func:`package_hash`). Calling a helper from
+  the cold start (docs/performance.md, "The cold start"). A helper has no cache entry of its
+  own; its callers' entries hold its code, so a warm start loads no helper, and a process that
+  compiles a new caller compiles the helpers under it again (IR only). Calling a helper from
   Python still works: the first Python call compiles a twin with the wrapper (not cached on
   disk), so tests and notebooks can call any kernel; only that direct call pays a compile.
 
@@ -34,7 +31,6 @@ import functools
 import hashlib
 from pathlib import Path
 
-import llvmlite.binding as ll
 import numba
 from numba import types
 from numba.core.caching import FunctionCache
@@ -86,42 +82,14 @@ class _LinkOnlyLibrary(JITCodeLibrary):
     code of its own. Numba machine-compiles every library it finalizes, but a helper's code runs
     only as part of its callers' modules (each caller links the IR of its callees and compiles
     all of it), so the helper's own machine code was generated and never executed; for the
-    step and the tyre kernels that was a large part of the cold start. Cached as its IR
-    (:meth:`serialize_using_object_code`, :func:`_unserialize_link_only`)."""
+    step and the tyre kernels that was a large part of the cold start. Not cached: the callers'
+    cache entries hold the code, and a process that compiles a new caller compiles the
+    helpers' IR again."""
 
     def _finalize_final_module(self):
         self._finalize_dynamic_globals()
         self._verify_declare_only_symbols()
         self._finalized = True
-
-    def serialize_using_object_code(self):
-        """The cached form (numba's ``CompileResult._reduce`` calls this): the optimised IR
-        that callers link (its callees' IR linked in), as bitcode; no object code."""
-        self._ensure_finalized()
-        return (self.name, _LINK_ONLY_KIND, self._get_module_for_linking().as_bitcode())
-
-
-_LINK_ONLY_KIND = "abs_gym-link-only"
-_unserialize_library = JITCPUCodegen.unserialize_library
-
-
-def _unserialize_link_only(self, serialized):
-    """numba's ``unserialize_library``, which also rebuilds a helper's cached IR as a finalized
-    :class:`_LinkOnlyLibrary`: its callers link the same IR as from an in-process compile (the
-    bitcode of the same module), so their machine code is the same."""
-    name, kind, data = serialized
-    if kind != _LINK_ONLY_KIND:
-        return _unserialize_library(self, serialized)
-    lib = self.create_library(name)
-    lib.__class__ = _LinkOnlyLibrary
-    mod = ll.parse_bitcode(data)
-    lib._final_module = mod
-    lib._shared_module = mod
-    lib._finalize_final_module()
-    return lib
-
-
-JITCPUCodegen.unserialize_library = _unserialize_link_only
 
 
 _set_env = JITCPUCodegen.set_env
@@ -209,13 +177,11 @@ def _decorate(fn, options, helper: bool):
     literal_args = opts.pop("literal_args", False)
     opts["no_cpython_wrapper"] = True
     opts["nopython"] = True
-    # no machine code of its own (_LinkOnlyLibrary); its cache entry holds its optimised IR,
-    # which a process compiling a new caller loads instead of typing and lowering it again
+    # no machine code and no cache entry of its own (_LinkOnlyLibrary); ``cache`` is accepted
+    # for the callers' sake (their entries hold the helper's code)
     disp = _KernelHelper(py_func=fn, locals={}, targetoptions=opts, pipeline_class=_HelperCompiler)
     if literal_args:
         disp.literal_args = True
-    if cache:
-        disp._cache = _PackageCache(fn)
     return disp
 
 
