@@ -15,7 +15,7 @@ import sys
 from numba.core import event
 
 #: what the line says about the duration: the cold start of ``python -m abs_gym.bench startup``
-#: on the reference 2-core machine, ~27 s idle and 32-40 s with other jobs on it
+#: on the reference 2-core machine, ~32 s idle (measured) and 35-40 s with other jobs on it
 #: (docs/performance.md, "The cold start")
 EXPECTED = "about half a minute on two cores, longer when they are busy"
 
