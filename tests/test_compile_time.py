@@ -264,3 +264,44 @@ def test_cache_entries_are_keyed_on_the_package_sources(tmp_path, monkeypatch):
     assert k._cache.load_overload(sig, k.targetctx) is not None
     monkeypatch.setattr(jit, "package_hash", lambda: "another tree")
     assert k._cache.load_overload(sig, k.targetctx) is None
+
+
+def _helper_flags(helper) -> str:
+    """The numba flags a helper's (only) overload was compiled with (its ABI tag)."""
+    from numba.core.compiler import Flags
+
+    (cres,) = helper.overloads.values()
+    (tag,) = cres.fndesc.abi_tags
+    return Flags.demangle(tag)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="numba gives a helper without its own fastmath the flags of the first kernel that "
+    "compiles it (CPUTargetOptions.finalize: inherit_if_not_set); docs/performance.md, "
+    "'The cold start (ninth session)'",
+)
+def test_a_formula_helpers_flags_do_not_depend_on_its_first_caller():
+    """A helper with the tyre formulas' options (``fastmath.FORMULA_INLINE``, no fast-math
+    flags of its own) compiled first from a kernel with FMA contraction (as the lanes are)
+    should round as when compiled first from a plain kernel (as ``make``'s are); today it
+    inherits ``contract``, so a process's compile order changes the step's last bits."""
+    from abs_gym.physics.fastmath import FORMULA_INLINE
+
+    opts = {k: v for k, v in FORMULA_INLINE.items() if k != "cache"}
+
+    def formula(x, y):
+        return x * y + 1.0
+
+    first_fast, first_plain = jit.njit(**opts)(formula), jit.njit(**opts)(formula)
+
+    @jit.entry(cache=False, fastmath={"contract"})
+    def lanes_like(x, y):
+        return first_fast(x, y)
+
+    @jit.entry(cache=False)
+    def make_like(x, y):
+        return first_plain(x, y)
+
+    assert lanes_like(3.0, 0.5) == make_like(3.0, 0.5) == 2.5
+    assert _helper_flags(first_fast) == _helper_flags(first_plain)
