@@ -275,17 +275,12 @@ def _helper_flags(helper) -> str:
     return Flags.demangle(tag)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="numba gives a helper without its own fastmath the flags of the first kernel that "
-    "compiles it (CPUTargetOptions.finalize: inherit_if_not_set); docs/performance.md, "
-    "'The cold start (ninth session)'",
-)
 def test_a_formula_helpers_flags_do_not_depend_on_its_first_caller():
     """A helper with the tyre formulas' options (``fastmath.FORMULA_INLINE``, no fast-math
     flags of its own) compiled first from a kernel with FMA contraction (as the lanes are)
-    should round as when compiled first from a plain kernel (as ``make``'s are); today it
-    inherits ``contract``, so a process's compile order changes the step's last bits."""
+    rounds as when compiled first from a plain kernel (as ``make``'s are): ``FORMULA_INLINE``
+    spells out ``fastmath=False``, else numba lets the helper inherit its first caller's
+    ``contract`` and a process's compile order changes the step's last bits."""
     from abs_gym.physics.fastmath import FORMULA_INLINE
 
     opts = {k: v for k, v in FORMULA_INLINE.items() if k != "cache"}

@@ -112,12 +112,16 @@ differently in two kernels (the forces of ``mf_fx_fy_jac`` and ``mf_fx_fy_at``);
 'nnan'/'ninf': NaN must propagate to the health check."""
 
 
-FORMULA_INLINE = {"cache": True, "forceinline": True, "error_model": "numpy"}
+FORMULA_INLINE = {"cache": True, "forceinline": True, "error_model": "numpy", "fastmath": False}
 """Options of the tyre formulas' helpers (:mod:`abs_gym.physics.magic_formula`,
 :mod:`abs_gym.physics.transient`), which the scalar kernels and the SIMD lanes share: inlined by
 LLVM like ``LANE_INLINE``, but without fast-math flags, so that each formula rounds the same in
 every kernel it is inlined into (with FMA contraction LLVM fuses differently per context, and
-the forces of ``mf_fx_fy_jac`` would no longer equal those of ``mf_fx_fy_at`` bit for bit)."""
+the forces of ``mf_fx_fy_jac`` would no longer equal those of ``mf_fx_fy_at`` bit for bit).
+``fastmath=False`` is spelled out: numba gives a helper that sets no ``fastmath`` the flags of the
+first kernel that compiles it, so a formula first compiled from a lane kernel (FMA contraction)
+rounded differently from one first compiled from a plain kernel, and a process's compile order
+changed the step's last bits (docs/performance.md, "The cold start (ninth session)")."""
 
 
 @intrinsic

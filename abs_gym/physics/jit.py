@@ -22,7 +22,9 @@ chooses its formula (the string steps: the compiled code, and so its rounding un
 contraction, depends on the constant).
 :func:`nonliteral` does the same for one argument of a call (also of an entry kernel).
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
-``error_model``, ``parallel``...); ``cache`` may be turned off.
+``error_model``, ``parallel``...); ``cache`` may be turned off. A helper without ``fastmath``
+gets ``fastmath=False``, not numba's flags of its first caller (which made the step's last bits
+depend on the order a process compiled its kernels in).
 """
 
 from __future__ import annotations
@@ -175,6 +177,9 @@ def _decorate(fn, options, helper: bool):
             disp._cache = _PackageCache(fn)
         return disp
     literal_args = opts.pop("literal_args", False)
+    # a helper's fast-math flags are its own: numba would give a helper that sets none the flags
+    # of the first kernel that compiles it, so the compile order would change its rounding
+    opts.setdefault("fastmath", False)
     opts["no_cpython_wrapper"] = True
     opts["nopython"] = True
     # no machine code and no cache entry of its own (_LinkOnlyLibrary); ``cache`` is accepted
