@@ -18,8 +18,8 @@ A helper is typed on the plain types of its arguments: numba would compile a cal
 literal value of a constant argument (``f(x, 0)``, ``f(x, 1)`` and ``f(x, i)`` were three
 compiles of ``f``, 7 needless specialisations under the env's first step);
 ``njit(literal_args=True)`` keeps numba's literal specialisation for a helper whose flag
-chooses its formula (the string steps: the compiled code, and so its rounding under FMA
-contraction, depends on the constant).
+chooses its formula (the string steps: the compiled code depends on the constant, and so does
+the rounding of the lanes' ``_strings4``, which contracts to FMA).
 :func:`nonliteral` does the same for one argument of a call (also of an entry kernel).
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 ``error_model``, ``parallel``...); ``cache`` may be turned off. A helper without ``fastmath``

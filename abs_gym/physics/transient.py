@@ -337,7 +337,9 @@ def string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, p, ld):
 
 
 # literal_args (also _slip_residual, _solve_slip): the flag's value chooses the formula at
-# compile time, which the code (and its rounding: FMA contraction, vectorisation) depends on
+# compile time, one specialisation per value, as when the stored references were computed (chosen
+# when these helpers inherited FMA contraction; with their fast-math now off, unverified whether
+# plain types would round otherwise)
 @njit(**FORMULA_INLINE, literal_args=True)
 def string_step(p, ld, u1, v1, auw, vsx, vsy, sk, sa, dt, kinematic, eps):
     """The exact exponential step of the stretched string (``kinematic`` False; sigma = sigma0)
