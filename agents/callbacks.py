@@ -116,7 +116,14 @@ class BoschEvalCallback(BaseCallback):
         cfg = self.cfg
         episodes = list(rows)
         rows = summarise(rows)
-        sc = validation_scores(rows, self._bosch_rows(), cfg.eval.lateral_goal)
+        bosch = self._bosch_rows()
+        if [_key(r) for r in episodes] != [_key(b) for b in self._bosch_episodes]:
+            raise ValueError("the learned policy's and Bosch's validation episodes differ")
+        ratios = [
+            r["braking_distance_m"] / b["braking_distance_m"]
+            for r, b in zip(episodes, self._bosch_episodes, strict=True)
+        ]
+        sc = validation_scores(rows, bosch, cfg.eval.lateral_goal, ratios)
         ratio = sc["distance_vs_bosch"]
         eff = sum(r["friction_limit_ratio"] for r in rows) / len(rows)
         lat = max(r["max_lateral_deviation_m"] for r in rows)
@@ -135,6 +142,7 @@ class BoschEvalCallback(BaseCallback):
             "cells_vs_bosch": sc["cells_vs_bosch"],
             "lateral_vs_bosch": sc["lateral_vs_bosch"],
             "cells_missing_goals": sc["cells_missing_goals"],
+            "episodes_longer": sc["episodes_longer"],
         }
         if cfg.eval.lateral_goal != EvalConfig.lateral_goal:
             entry["lateral_goal"] = cfg.eval.lateral_goal
@@ -158,6 +166,11 @@ class BoschEvalCallback(BaseCallback):
             self.best_file.write_text(json.dumps(entry))
         if snapshot is not None:
             shutil.rmtree(snapshot, ignore_errors=True)
+
+
+def _key(row: dict) -> tuple:
+    """One validation episode's identity (its cell and reset seed)."""
+    return (row["tyre_model"], row["surface"], row["manoeuvre"], row["seed"])
 
 
 def make_callbacks(cfg: TrainConfig, run_dir: Path, evaluator=None) -> list[BaseCallback]:

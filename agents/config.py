@@ -100,7 +100,7 @@ class EnvConfig:
 
 
 #: ranking of the periodic evaluations (:class:`EvalConfig.criterion`)
-EVAL_CRITERIA = ("total", "worst_cell", "goals")
+EVAL_CRITERIA = ("total", "worst_cell", "goals", "episode_goals")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,7 +119,9 @@ class EvalConfig:
     #: Bosch, over the validation cells; "worst_cell" = the largest per-cell ratio learned /
     #: Bosch (a checkpoint that fails one cell is not kept for its mean); "goals" = the number
     #: of validation cells longer than Bosch or, in a turn, beyond 1.1 x its lateral deviation,
-    #: then "total" (agents.scores.validation_scores)
+    #: then "total"; "episode_goals" = the validation episodes longer than Bosch (each episode a
+    #: goal of its own) plus the turn cells beyond the lateral goal, then "total"
+    #: (agents.scores.validation_scores)
     criterion: str = "total"
     #: a validation turn cell misses its lateral goal beyond this factor of the Bosch ABS's
     #: deviation (criterion "goals"; the benchmark's goal is agents.scores.LATERAL_GOAL = 1.1: a

@@ -363,6 +363,7 @@ CRITERION_KEYS = {
     "total": "distance_vs_bosch",
     "worst_cell": "worst_cell_vs_bosch",
     "goals": "goals_score",
+    "episode_goals": "episode_goals_score",
 }
 #: the lateral goal of a turn cell: within this factor of the Bosch ABS's deviation ...
 LATERAL_GOAL = 1.1
@@ -372,7 +373,10 @@ LATERAL_GOAL_FLOOR = 0.25
 
 
 def validation_scores(
-    rows: list[dict], bosch: list[dict], lateral_goal: float = LATERAL_GOAL
+    rows: list[dict],
+    bosch: list[dict],
+    lateral_goal: float = LATERAL_GOAL,
+    episode_ratios: list[float] | None = None,
 ) -> dict:
     """Learned vs Bosch on the same validation cells (``summarise`` rows, matched by tyre model
     x surface x manoeuvre): ``distance_vs_bosch`` = summed braking distance learned / Bosch,
@@ -382,7 +386,14 @@ def validation_scores(
     the cells longer than Bosch plus the turn cells beyond ``lateral_goal`` (default
     :data:`LATERAL_GOAL`; ``eval.lateral_goal``) x its deviation,
     ``goals_score`` = that count + ``distance_vs_bosch`` (criterion ``"goals"``: a checkpoint
-    that meets both goals in more cells ranks first, the shorter one among equals)."""
+    that meets both goals in more cells ranks first, the shorter one among equals).
+
+    With ``episode_ratios`` (every validation episode's distance learned / Bosch on the very
+    same episode), also ``episodes_longer`` = the episodes longer than Bosch and
+    ``episode_goals_score`` = the turn cells beyond the lateral goal + ``episodes_longer`` +
+    ``distance_vs_bosch`` (criterion ``"episode_goals"``: each validation episode a goal of its
+    own, as each benchmark cell is one episode; a cell's summed distance can hide one episode
+    longer than Bosch behind two shorter ones)."""
 
     def key(r):
         return f"{r['tyre_model']}/{r['surface']}/{r['manoeuvre']}"
@@ -400,9 +411,14 @@ def validation_scores(
         for r in rows
         if key(r) in lat_ref
     }
-    missed = sum(v > 1.0 for v in cells.values()) + sum(v > lateral_goal for v in lat.values())
+    lat_missed = sum(v > lateral_goal for v in lat.values())
+    missed = sum(v > 1.0 for v in cells.values()) + lat_missed
     total = sum(got.values()) / sum(ref.values())
-    return {
+    out = {}
+    if episode_ratios is not None:
+        longer = sum(not v <= 1.0 for v in episode_ratios)  # a NaN episode misses its goal
+        out = {"episodes_longer": int(longer), "episode_goals_score": lat_missed + longer + total}
+    return out | {
         "distance_vs_bosch": total,
         "worst_cell_vs_bosch": max(cells.values()),
         "cells_vs_bosch": cells,

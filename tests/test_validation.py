@@ -155,6 +155,37 @@ def test_lateral_goal_sets_the_validation_margin(tmp_path):
         _small(tmp_path, extra="  lateral_goal: 0.1\n")
 
 
+def test_episode_goals_count_each_validation_episode():
+    """Criterion ``episode_goals``: a cell shorter than Bosch in sum but with one episode longer
+    misses no cell goal (``goals``) and one episode goal (``episode_goals``); a NaN episode (a
+    failed run) misses its goal; the lateral goal counts per turn cell as before."""
+    from agents.config import EVAL_CRITERIA
+    from agents.scores import CRITERION_KEYS, validation_scores
+
+    def rows(d, lat):
+        return [
+            {
+                "tyre_model": "t",
+                "surface": "snow",
+                "manoeuvre": "turn",
+                "braking_distance_m": d,
+                "max_lateral_deviation_m": lat,
+            }
+        ]
+
+    # three episodes of the cell: 1.02, 0.95, 0.95 x Bosch -> the cell's sum 0.973 x
+    ratios = [1.02, 0.95, 0.95]
+    got, ref = rows(sum(ratios) * 30.0, 5.0), rows(90.0, 5.0)
+    sc = validation_scores(got, ref, 1.05, ratios)
+    assert sc["cells_missing_goals"] == 0 and sc["episodes_longer"] == 1
+    assert sc["episode_goals_score"] == pytest.approx(1 + sum(ratios) / 3)
+    assert validation_scores(got, ref, 1.05, [0.9, float("nan"), 0.9])["episodes_longer"] == 1
+    wide = validation_scores(rows(80.0, 5.5), ref, 1.05, [0.9, 0.9, 0.9])  # 1.1 x the deviation
+    assert (wide["episodes_longer"], wide["episode_goals_score"]) == (0, pytest.approx(1 + 8 / 9))
+    assert "episode_goals" in EVAL_CRITERIA and "episode_goals" in CRITERION_KEYS
+    assert "episodes_longer" not in validation_scores(got, ref)
+
+
 @pytest.mark.parametrize(
     "value, match",
     [
