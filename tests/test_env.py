@@ -445,6 +445,41 @@ def test_lateral_huber_penalty_shape_and_validation():
         RewardWeights(lat_huber=-1.0)
 
 
+def test_yaw_time_scales_only_the_yaw_term_by_the_ideal_stopping_time():
+    """``yaw_time`` T: the same episode, the yaw term of every step x T / t_ideal, t_ideal =
+    v0/(mu g) of the episode (so a short dry stop's yaw errors weigh as a long snow stop's);
+    the trajectory and the other terms unchanged; a negative T is an error."""
+    from abs_gym.envs import kernel as K
+    from abs_gym.envs.task import RewardWeights
+    from abs_gym.errors import ConfigError
+    from abs_gym.physics.state import RS_MU_PEAK, S_U, S_V
+    from abs_gym.units import G
+
+    kw = dict(tyre_model="contact_mass", surface="dry", manoeuvre="turn", action_mode="valve")
+    runs = []
+    for rw in ({"yaw": 2.0}, {"yaw": 2.0, "yaw_time": 4.0}):
+        env = gym.make("abs_gym/AbsBraking-v2", reward_weights=rw, **kw)
+        env.reset(seed=5)
+        core = env.unwrapped.core
+        v0 = float(np.hypot(core.batch.X[0, S_U], core.batch.X[0, S_V]))
+        t_ideal = v0 / (core.batch.RS[0, RS_MU_PEAK] * G)
+        assert core.E[0, K.E_T_IDEAL] == pytest.approx(t_ideal, rel=1e-12)
+        yaw, dist = [], []
+        for _ in range(20000):
+            _, _, te, tr, info = env.step(np.array([0, 0, 0, 0]))
+            yaw.append(info["reward_yaw"])
+            dist.append(info["reward_distance"])
+            if te or tr:
+                break
+        runs.append((np.array(yaw), dist, info["braking_distance_m"], t_ideal))
+    (y0, d0, b0, t0), (y1, d1, b1, t1) = runs
+    assert d0 == d1 and b0 == b1 and t0 == t1 and 1.0 < t0 < 3.0
+    assert y0.sum() < 0.0
+    np.testing.assert_allclose(y1, y0 * 4.0 / t0, rtol=1e-12, atol=0.0)
+    with pytest.raises(ConfigError, match="yaw_time"):
+        RewardWeights(yaw_time=-1.0)
+
+
 def test_lateral_huber_changes_only_the_lateral_term():
     """The same episode with and without ``lat_huber``: identical trajectory and distance terms,
     the lateral term never larger in magnitude, smaller once the deviation passes the joint."""

@@ -100,6 +100,11 @@ class AbsBrakingEnv(gym.Env):
     ``reward_weights={"lat_huber": h}`` (h > 0) the lateral term is the Huber form of
     ``e_lat/1 m``: quadratic up to ``h`` and linear (with the same slope at the joint) beyond,
     so that large, hardly controllable deviations (a snow turn) do not dominate the return.
+    With ``reward_weights={"yaw_time": T}`` (T > 0 s) the yaw-rate term is scaled by
+    ``T / t_ideal``, ``t_ideal = v0/(mu g)`` the ideal stopping time: an episode's yaw terms then
+    sum to about ``-w_r T`` x the mean of ``((r - U c_path)/0.5 rad/s)^2`` over the stop, whatever
+    its length (unscaled, a 2 s dry stop weighs its yaw errors three times less than a 6 s snow
+    stop, as the distance term does not).
 
     ``F = shaping (shaping_gamma Phi(s') - Phi(s))`` is potential-based shaping (Ng, Harada &
     Russell 1999) with ``Phi(s) = -v^2/(2 mu g)/d_ideal``, minus the remaining ideal stopping

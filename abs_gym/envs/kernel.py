@@ -60,15 +60,14 @@ E_KHAT = E_VHAT + 1  # 4 estimated longitudinal slips (from E_VHAT)
 E_ACT = E_KHAT + 4  # 4 actions in force (per wheel, in [-1, 1]; held over the decision period)
 E_PHI = E_ACT + 4  # shaping potential of the state at the last decision
 E_BOSCH = E_PHI + 1  # ABS_N_STATE: the Bosch controller of the "residual" mode
-# the ECU's wheel-speed correction of the episode: its adapted rolling radius over the calibrated
-# one (1 without ``radius_adaptation``; set by BrakingCore.reset_rows before task_reset_row)
-E_WSCALE = E_BOSCH + ABS_N_STATE
+E_WSCALE = E_BOSCH + ABS_N_STATE  # the ECU's wheel-speed correction (adapted / calibrated radius)
 E_WS = E_WSCALE + 1  # 4 corrected wheel speeds omega * E_WSCALE (the residual mode's Bosch input)
 # sensor monitor (``sensor_monitor``), per wheel: 1 = sensor rejected, last reading, periods unchanged
 E_SFLAG = E_WS + 4
 E_SLAST = E_SFLAG + 4
 E_SSAME = E_SLAST + 4
-E_N = E_SSAME + 4
+E_T_IDEAL = E_SSAME + 4  # ideal stopping time v0 / (mu g) [s] (the yaw term's ``yaw_time``)
+E_N = E_T_IDEAL + 1
 
 # ---- constants C[...] -------------------------------------------------------------------------
 C_DT = 0  # control period [s]
@@ -111,7 +110,8 @@ C_MON = 36  # 1: the sensor monitor runs (``sensor_monitor``)
 C_MON_DV = 37  # monitor: a reading falling by more than this in one ECU period is a dropout [m/s]
 C_MON_NSAME = 38  # monitor: unchanged over this many ECU periods above C_MON_VMIN [m/s]: stuck
 C_MON_VMIN = 39
-C_N = 40
+C_YAW_TIME = 40  # the yaw term x C_YAW_TIME / the ideal stopping time (0: not scaled) [s]
+C_N = 41
 
 # action modes (C_MODE)
 M_VALVE = 0
@@ -286,6 +286,7 @@ def task_reset_row(x, rs, e, pv, qa, cst, obs):
         e[k] = 0.0
     e[E_D_IDEAL] = d_ideal
     e[E_WSCALE] = wscale
+    e[E_T_IDEAL] = math.hypot(x[S_U], x[S_V]) / (rs[RS_MU_PEAK] * G)
     e[E_DIST0] = x[S_DIST]
     e[E_T0] = x[S_T]
     vmax = 0.0
@@ -408,12 +409,13 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
     terms[T_LOCK] += -cst[C_W_LOCK] * dt * n_lock / 4.0
     e[E_LOCK] += dt * n_lock / 4.0
     lat, head = path_errors(x, rs)
-    e[E_LAT] = lat
-    e[E_HEAD] = head
+    e[E_LAT], e[E_HEAD] = lat, head
     e[E_MAXLAT] = max(e[E_MAXLAT], abs(lat))
     terms[T_LAT] += -cst[C_W_LAT] * dt * lateral_penalty(lat / cst[C_LAT_SCALE], cst[C_LAT_HUBER])
-    r_ref = x[S_U] * rs[RS_REF_CURV]
-    terms[T_YAW] += -cst[C_W_YAW] * dt * ((x[S_R] - r_ref) / cst[C_YAW_SCALE]) ** 2
+    r_ref, w_yaw = x[S_U] * rs[RS_REF_CURV], cst[C_W_YAW]
+    if cst[C_YAW_TIME] > 0.0:  # per stop a mean over time, whatever the stop's length
+        w_yaw *= cst[C_YAW_TIME] / e[E_T_IDEAL]
+    terms[T_YAW] += -w_yaw * dt * ((x[S_R] - r_ref) / cst[C_YAW_SCALE]) ** 2
     sw = 0.0
     for w in range(4):
         sw += abs(cmd[w] - e[E_PREV + w])

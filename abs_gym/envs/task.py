@@ -58,6 +58,7 @@ class RewardWeights:
     lat_scale: float = 1.0  # [m]
     lat_huber: float = 0.0  # lateral term linear beyond |e_lat| = lat_huber x lat_scale (0: never)
     yaw_scale: float = 0.5  # [rad/s]
+    yaw_time: float = 0.0  # [s] yaw term x yaw_time / the stop's ideal time v0/(mu g) (0: off)
     lock_slip: float = -0.5  # kappa below this counts as a locked wheel
     lock_speed: float = 3.0  # ... when the vehicle is faster than this [m/s]
 
@@ -71,6 +72,8 @@ class RewardWeights:
                 raise ConfigError(f"reward weight {name} must be >= 0")
         if self.lat_scale <= 0 or self.yaw_scale <= 0:
             raise ConfigError("reward lat_scale and yaw_scale must be positive")
+        if self.yaw_time < 0:
+            raise ConfigError("reward yaw_time must be >= 0 (0: the yaw term not scaled)")
         if self.lat_huber < 0:
             raise ConfigError("reward lat_huber must be >= 0 (0: the quadratic lateral term)")
 
@@ -174,6 +177,7 @@ class TaskParams:
             K.C_LAT_SCALE: w.lat_scale,
             K.C_LAT_HUBER: w.lat_huber,
             K.C_YAW_SCALE: w.yaw_scale,
+            K.C_YAW_TIME: w.yaw_time,
             K.C_N_CH: self.channels,
             K.C_PRIV: 1.0 if self.privileged else 0.0,
             K.C_MODE: MODE_CODE[self.action_mode],
