@@ -97,10 +97,6 @@ def make_model(
     ``noise_std`` becomes Gaussian action noise of that standard deviation."""
     hp = build_hyperparams(algo, hp)
     policy = hp.pop("policy")
-    if policy == "PerWheelPolicy":  # the package's own (agents.per_wheel); SB3's by name
-        if algo not in ("ppo", "a2c"):
-            raise ConfigError(f"PerWheelPolicy is an actor-critic policy (ppo, a2c), not {algo!r}")
-        from agents.per_wheel import PerWheelPolicy as policy
     noise_std = hp.pop("noise_std", None)
     if noise_std is not None:
         n = venv.action_space.shape[0]
