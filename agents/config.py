@@ -120,7 +120,8 @@ class EvalConfig:
     #: Bosch (a checkpoint that fails one cell is not kept for its mean); "goals" = the number
     #: of validation cells longer than Bosch or, in a turn, beyond 1.1 x its lateral deviation,
     #: then "total"; "episode_goals" = the validation episodes longer than Bosch (each episode a
-    #: goal of its own) plus the turn cells beyond the lateral goal, then "total"
+    #: goal of its own) plus the turn cells beyond the lateral goal (each as its episodes), then
+    #: "total"
     #: (agents.scores.validation_scores)
     criterion: str = "total"
     #: a validation turn cell misses its lateral goal beyond this factor of the Bosch ABS's

@@ -390,10 +390,11 @@ def validation_scores(
 
     With ``episode_ratios`` (every validation episode's distance learned / Bosch on the very
     same episode), also ``episodes_longer`` = the episodes longer than Bosch and
-    ``episode_goals_score`` = the turn cells beyond the lateral goal + ``episodes_longer`` +
-    ``distance_vs_bosch`` (criterion ``"episode_goals"``: each validation episode a goal of its
-    own, as each benchmark cell is one episode; a cell's summed distance can hide one episode
-    longer than Bosch behind two shorter ones)."""
+    ``episode_goals_score`` = the turn cells beyond the lateral goal x the episodes per cell +
+    ``episodes_longer`` + ``distance_vs_bosch`` (criterion ``"episode_goals"``: each validation
+    episode a goal of its own, as each benchmark cell is one episode -- a cell's summed distance
+    can hide one episode longer than Bosch behind two shorter ones --; a turn cell's lateral
+    goal, on the mean of its episodes' deviations, stands for all of them)."""
 
     def key(r):
         return f"{r['tyre_model']}/{r['surface']}/{r['manoeuvre']}"
@@ -417,7 +418,11 @@ def validation_scores(
     out = {}
     if episode_ratios is not None:
         longer = sum(not v <= 1.0 for v in episode_ratios)  # a NaN episode misses its goal
-        out = {"episodes_longer": int(longer), "episode_goals_score": lat_missed + longer + total}
+        per_cell = len(episode_ratios) / len(cells)  # a turn cell's lateral goal: its episodes'
+        out = {
+            "episodes_longer": int(longer),
+            "episode_goals_score": per_cell * lat_missed + longer + total,
+        }
     return out | {
         "distance_vs_bosch": total,
         "worst_cell_vs_bosch": max(cells.values()),

@@ -180,8 +180,9 @@ def test_episode_goals_count_each_validation_episode():
     assert sc["cells_missing_goals"] == 0 and sc["episodes_longer"] == 1
     assert sc["episode_goals_score"] == pytest.approx(1 + sum(ratios) / 3)
     assert validation_scores(got, ref, 1.05, [0.9, float("nan"), 0.9])["episodes_longer"] == 1
+    # a turn cell beyond its lateral goal counts as its three episodes
     wide = validation_scores(rows(80.0, 5.5), ref, 1.05, [0.9, 0.9, 0.9])  # 1.1 x the deviation
-    assert (wide["episodes_longer"], wide["episode_goals_score"]) == (0, pytest.approx(1 + 8 / 9))
+    assert (wide["episodes_longer"], wide["episode_goals_score"]) == (0, pytest.approx(3 + 8 / 9))
     assert "episode_goals" in EVAL_CRITERIA and "episode_goals" in CRITERION_KEYS
     assert "episodes_longer" not in validation_scores(got, ref)
 
