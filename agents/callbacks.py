@@ -170,7 +170,7 @@ class BoschEvalCallback(BaseCallback):
 
 def _key(row: dict) -> tuple:
     """One validation episode's identity (its cell and reset seed)."""
-    return (row["tyre_model"], row["surface"], row["manoeuvre"], row["seed"])
+    return (row["tyre_model"], row["surface"], row["manoeuvre"], row.get("seed"))
 
 
 def make_callbacks(cfg: TrainConfig, run_dir: Path, evaluator=None) -> list[BaseCallback]:

@@ -1,4 +1,4 @@
-"""The shipped robust policy (agents/pretrained/ppo_slip_robust, configs/train/robust.yaml seed 3):
+"""The shipped robust policy (agents/pretrained/ppo_slip_robust, configs/train/robust.yaml seed 0):
 its saved ECU settings and held-out cells where the earlier policies failed."""
 
 from __future__ import annotations

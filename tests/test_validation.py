@@ -20,6 +20,7 @@ from agents.validation import train_plants, validation_suite
 #: the train plants, and the robust recipe (that variant, the checkpoint kept by the goals)
 ROBUST_V1 = "configs/train/robust_v1.yaml"
 VALPLANTS = "configs/train/robust_valplants.yaml"
+ROBUST_V2 = "configs/train/robust_v2.yaml"
 ROBUST = "configs/train/robust.yaml"
 
 #: a small config: two plants (the default, a smaller tyre with tone rings), flat and A roads
@@ -119,14 +120,30 @@ def test_the_variant_config_is_robust_plus_the_option():
     assert dataclasses.replace(b, eval=dataclasses.replace(b.eval, plants="default")) == a
 
 
-def test_the_robust_recipe_is_the_variant_kept_by_the_goals():
-    """configs/train/robust.yaml is robust_valplants.yaml with the checkpoint kept by the
+def test_the_second_recipe_is_the_variant_kept_by_the_goals():
+    """configs/train/robust_v2.yaml is robust_valplants.yaml with the checkpoint kept by the
     validation goals (``criterion: goals``, ``lateral_goal: 1.05``), no more."""
-    a, b = load_train_config(VALPLANTS), load_train_config(ROBUST)
+    a, b = load_train_config(VALPLANTS), load_train_config(ROBUST_V2)
     assert (b.eval.plants, b.eval.criterion, b.eval.lateral_goal) == ("train", "goals", 1.05)
     assert a.eval.lateral_goal == 1.1
     ev = dataclasses.replace(b.eval, criterion=a.eval.criterion, lateral_goal=1.1)
     assert dataclasses.replace(b, eval=ev) == a
+
+
+def test_the_robust_recipe_is_the_second_with_its_four_changes():
+    """configs/train/robust.yaml is robust_v2.yaml with the yaw term scaled by the stop's ideal
+    time (``yaw_time: 6``), the ``episode_goals`` criterion, PPO's learning rate decaying to 0
+    and a checkpoint at every evaluation, no more."""
+    a, b = load_train_config(ROBUST_V2), load_train_config(ROBUST)
+    assert b.env.extra["reward_weights"] == {**a.env.extra["reward_weights"], "yaw_time": 6.0}
+    assert (b.eval.criterion, b.checkpoint_freq) == ("episode_goals", b.eval.freq)
+    assert b.hyperparams["learning_rate"] == "lin_3e-4"
+    env = dataclasses.replace(
+        b.env, extra={**b.env.extra, "reward_weights": a.env.extra["reward_weights"]}
+    )
+    hp = {**b.hyperparams, "learning_rate": 3.0e-4}
+    ev = dataclasses.replace(b.eval, criterion="goals")
+    assert dataclasses.replace(b, env=env, eval=ev, hyperparams=hp, checkpoint_freq=50_000) == a
 
 
 def test_lateral_goal_sets_the_validation_margin(tmp_path):
@@ -233,6 +250,7 @@ def test_off_writes_the_entries_as_before(tmp_path, monkeypatch):
     assert set(entry) == {
         "num_timesteps", "distance_vs_bosch", "friction_limit_ratio", "worst_cell_vs_bosch",
         "criterion", "score", "cells_vs_bosch", "lateral_vs_bosch", "cells_missing_goals",
+        "episodes_longer",
     }  # fmt: skip
     assert all("plant" not in r and "road" not in r for r in cb._bosch_episodes)
 

@@ -13,23 +13,27 @@
 #   compensation; docs/sensors.md, "ECU calibration");
 # * the ECU's sensor monitor (sensor_monitor: a lost or stuck wheel-speed signal replaced by
 #   the axle partner's; docs/sensors.md);
-# * the env's yaw-rate term (reward_weights yaw 2.0: -2 dt ((r - U c)/0.5 rad/s)^2 per ECU period,
-#   r the yaw rate, U c the path's): a local signal that keeps the turn on its line on every
-#   seed (without it the snow turns ended 1.1-1.9 x the Bosch ABS's lateral deviation; the
-#   lateral-deviation terms tried made seeds fall into a slow mode: docs/robust.md).
+# * the env's yaw-rate term (reward_weights yaw 2.0, yaw_time 6 s: -2 (6 s / t_ideal) dt
+#   ((r - U c)/0.5 rad/s)^2 per ECU period, r the yaw rate, U c the path's, t_ideal = v0/(mu g)
+#   the stop's ideal time): a local signal that keeps the turn on its line (without it the snow
+#   turns ended 1.1-1.9 x the Bosch ABS's lateral deviation); scaled by 6 s / t_ideal, a 2 s dry
+#   stop weighs its yaw errors as a 6 s snow stop does (unscaled, the dry and wet turns drifted
+#   wide of Bosch's line as training went on: docs/robust.md, "The third recipe");
+# * PPO's learning rate decaying linearly to 0 (lin_3e-4).
 # The kept checkpoint is chosen on validation episodes, never on the test cells: 3 a cell at
 # 60-80 km/h, seed 10000, spread over the eight plants and the roads above (eval.plants: train,
 # agents.validation), Bosch on the very same episodes; kept is the checkpoint that misses the
-# fewest validation goals (a cell longer than Bosch; a turn beyond 1.05 x Bosch's lateral
-# deviation: a margin below the benchmark's 1.1), the shortest (summed distance / Bosch) among
-# equals. Results per training seed: docs/robust.md.
+# fewest validation goals (criterion episode_goals: each validation episode longer than Bosch;
+# a turn cell beyond 1.05 x Bosch's lateral deviation, a margin below the benchmark's 1.1, as
+# its three episodes), the shortest (summed distance / Bosch) among equals. Results per
+# training seed: docs/robust.md. The previous recipe: robust_v2.yaml.
 algo: ppo
 total_timesteps: 400000     # decisions (10 ms each), summed over the envs
 n_envs: 64                  # 8 per plant
 seed: 0
 normalize_obs: true
 normalize_reward: true
-checkpoint_freq: 50000
+checkpoint_freq: 25000   # every evaluation's policy kept (a criterion can be re-applied: studies/rechoose.py)
 env:
   action_mode: slip_target
   tyre_model: random
@@ -54,7 +58,7 @@ env:
     shaping: 1.0            # potential-based shaping weight
     shaping_gamma: 1.0      # F = Phi(s') - Phi(s): sums to `shaping` per stop (not gamma-invariant)
     slip_target_mid: 0.1    # log-scale target slip: a = -1, 0, 1 -> 0.04, 0.1, 0.25
-    reward_weights: {lateral: 0.0, yaw: 2.0}   # + the yaw-rate term: holds the turn (docs/robust.md)
+    reward_weights: {lateral: 0.0, yaw: 2.0, yaw_time: 6.0}   # + the yaw-rate term (docs/robust.md)
 eval:
   freq: 25000
   episodes: 3              # per cell (criterion "total": the summed distance / Bosch)
@@ -64,7 +68,7 @@ eval:
   speed_kmh: [60, 80]      # validation episodes (3 speeds a cell), not the 70 km/h test ones
   background: true         # evaluations in a second process beside the training (same rows)
   plants: train            # validation on env.plants x env.extra.road (agents.validation)
-  criterion: goals         # keep the checkpoint missing the fewest validation goals, then the shortest
+  criterion: episode_goals  # keep the checkpoint missing the fewest validation goals (each episode one), then the shortest
   lateral_goal: 1.05       # a validation turn misses its goal beyond 1.05 x Bosch's deviation
 learner:
   slip_features: false      # the env's observation already has the ECU slip estimates
@@ -81,7 +85,7 @@ hyperparams:
     n_epochs: 10
     gamma: 0.95             # per 10 ms decision: horizon ~0.2 s, the wheel-slip dynamics
     gae_lambda: 0.95
-    learning_rate: 3.0e-4
+    learning_rate: lin_3e-4  # decaying linearly to 0 (SB3 LinearSchedule)
     clip_range: 0.2
     ent_coef: 0.0
     policy_kwargs:

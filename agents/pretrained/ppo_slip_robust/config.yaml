@@ -1,10 +1,10 @@
 algo: ppo
 total_timesteps: 400000
 n_envs: 64
-seed: 3
+seed: 0
 normalize_obs: true
 normalize_reward: true
-checkpoint_freq: 50000
+checkpoint_freq: 25000
 env:
   action_mode: slip_target
   tyre_model: random
@@ -31,6 +31,7 @@ env:
     reward_weights:
       lateral: 0.0
       yaw: 2.0
+      yaw_time: 6.0
   plants:
   - {}
   - sensor: tone_ring
@@ -59,7 +60,7 @@ eval:
   speed_kmh:
   - 60
   - 80
-  criterion: goals
+  criterion: episode_goals
   lateral_goal: 1.05
   background: true
   plants: train
@@ -93,7 +94,7 @@ hyperparams:
     n_epochs: 10
     gamma: 0.95
     gae_lambda: 0.95
-    learning_rate: 0.0003
+    learning_rate: lin_3e-4
     clip_range: 0.2
     ent_coef: 0.0
     policy_kwargs:
