@@ -33,7 +33,7 @@ n_envs: 64                  # 8 per plant
 seed: 0
 normalize_obs: true
 normalize_reward: true
-checkpoint_freq: 25000   # every evaluation's policy kept (a criterion can be re-applied: studies/rechoose.py)
+checkpoint_freq: 25000   # a checkpoint beside every evaluation (studies/rechoose.py re-chooses among them)
 env:
   action_mode: slip_target
   tyre_model: random
