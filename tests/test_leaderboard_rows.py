@@ -109,7 +109,20 @@ def test_the_readme_table_is_the_one_of_the_stored_rows(stored):
 
 
 def test_no_published_row_is_shorter_than_its_ceiling(stored):
-    """The ceiling is no longer than any one-run controller in any cell of the leaderboard (the
-    learned groups' rows: ``beats_ceiling`` in the benchmark's own output, none on 2026-12-24)."""
+    """The ceiling is no longer than any one-run controller in any cell of the leaderboard,
+    unless that controller leaves the lateral bound the ceiling was searched under (the
+    benchmark's ``shorter_but_wider``; the learned groups' rows: ``beats_ceiling`` in the
+    benchmark's own output). One such row: the shipped robust policy in the stretched string's
+    high-speed mu jump, 0.2 m shorter than the ceiling and 1.1 m off the straight line."""
+    from agents.benchmark.score import ceiling_lateral_bound
+    from agents.benchmark.splits import split_cells
+
+    cells = {c.key: c for s in ("test_in", "test_out") for c in split_cells(s)}
+    wider = []
     for (p, k), r in stored.items():
-        assert r["ceiling_distance_m"] <= r["braking_distance_m"], (p, k)
+        if r["ceiling_distance_m"] > r["braking_distance_m"]:
+            assert r["lateral_deviation_m"] > ceiling_lateral_bound(cells[k]), (p, k)
+            wider.append((p, k))
+    assert wider == [
+        ("ppo_slip_robust", "test_out:stretched_string/mu_jump_high_low/jump_hl_high_speed")
+    ]
