@@ -300,3 +300,95 @@ def test_a_formula_helpers_flags_do_not_depend_on_its_first_caller():
 
     assert lanes_like(3.0, 0.5) == make_like(3.0, 0.5) == 2.5
     assert _helper_flags(first_fast) == _helper_flags(first_plain)
+
+
+_IR_MODULE = """
+import hashlib, json, sys
+import numpy as np
+from abs_gym.physics import jit
+from abs_gym.physics.fastmath import sincos_f
+
+@jit.njit
+def h(x, k):
+    s = 0.0
+    for i in range(x.shape[0]):
+        a, b = sincos_f(x[i] * k)
+        s += a * b + x[i] / (1.0 + a * a)
+    return s
+
+@jit.entry
+def a(x):
+    return h(x, 0.5)
+
+@jit.entry(cache=False)
+def b(x):
+    return h(x, 1.5) - 1.0
+
+@jit.entry(cache=False, error_model="numpy")
+def c(x):
+    return h(x, 1.5) - 1.0
+
+x = np.linspace(-3.0, 3.0, 101)
+if "stale" in sys.argv:  # as if a package module had changed since the entry was saved
+    jit.package_hash = lambda: "another tree"
+if sys.argv[1] == "a":
+    a(x)
+if sys.argv[1] == "c":  # h inherits c's error model: another entry than b's
+    b = c
+out = {"b": float(b(x)).hex(), "hits": sum(h._cache_hits.values()),
+       "asm": hashlib.sha256(b.inspect_asm(b.signatures[0]).encode()).hexdigest(),
+       "link_only": type(next(iter(h.overloads.values())).library) is jit._LinkOnlyLibrary}
+print("OUT " + json.dumps(out))
+"""
+
+
+def test_helper_ir_cache_round_trip(tmp_path):
+    """A helper's cache entry holds its optimised IR: a process that compiles a new caller loads
+    it (no typing or lowering of the helper) and the caller's machine code and result are those
+    of a process that compiled the helper itself."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "irmod.py").write_text(_IR_MODULE)
+
+    def run(cache, *args):
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), ABS_GYM_QUIET_COMPILE="1")
+        env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")])
+        r = subprocess.run(
+            [sys.executable, str(tmp_path / "irmod.py"), *args],
+            env=env, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        (line,) = [s for s in r.stdout.splitlines() if s.startswith("OUT ")]
+        return json.loads(line[4:])
+
+    shared = tmp_path / "cache"
+    first = run(shared, "a")  # compiles h (and a), saves h's IR
+    loaded = run(shared, "b")  # compiles b only: h from the cache
+    fresh = run(tmp_path / "fresh", "b")  # h compiled in-process
+    assert first["hits"] == 0 and fresh["hits"] == 0
+    assert loaded["hits"] == 1 and loaded["link_only"] and fresh["link_only"]
+    assert loaded["b"] == fresh["b"]
+    assert loaded["asm"] == fresh["asm"]
+    # not loaded: an entry of other package sources, or of other flags inherited from the caller
+    assert run(shared, "b", "stale")["hits"] == 0
+    other = run(shared, "c")
+    assert other["hits"] == 0 and other["b"] == fresh["b"]
+
+
+def test_helper_cache_key_holds_the_inherited_flags():
+    """The flags a helper takes from the kernel compiling it are part of its cache key: its own
+    where it sets them, the caller's (the top of numba's ``ConfigStack``) otherwise."""
+    from numba.core.compiler import Flags
+    from numba.core.targetconfig import ConfigStack
+
+    top = jit.inherited_flags({})
+    assert top == jit.inherited_flags({}) and "error_model:python" in top
+    own = jit.inherited_flags({"error_model": "numpy", "fastmath": False})
+    assert "error_model=numpy" in own and "fastmath=False" in own
+    flags = Flags()
+    flags.error_model = "numpy"
+    with ConfigStack().enter(flags):
+        under = jit.inherited_flags({})
+    assert "error_model^numpy" in under and under != top

@@ -8,9 +8,12 @@ Two decorators, neither with a C callback (``cfunc``) wrapper, which nothing her
   wrapper, and to LLVM IR only (:class:`_LinkOnlyLibrary`): numba links a callee's IR into
   each caller and compiles the caller's whole module to machine code, so a helper's own
   machine code was never executed -- yet generating it (and the wrapper) was a large part of
-  the cold start (docs/performance.md, "The cold start"). A helper has no cache entry of its
-  own; its callers' entries hold its code, so a warm start loads no helper, and a process that
-  compiles a new caller compiles the helpers under it again (IR only). Calling a helper from
+  the cold start (docs/performance.md, "The cold start"). A helper's cache entry holds its
+  optimised IR (with its callees' linked in), no machine code: a warm start loads no helper
+  (its callers' entries hold the machine code), and a process that compiles a new caller loads
+  the helpers under it instead of typing and lowering them again (the same IR, so the same
+  machine code: the helpers are keyed on the flags they inherit, :class:`_HelperCache`). Every
+  entry's key holds a hash of the package's sources (:func:`package_hash`). Calling a helper from
   Python still works: the first Python call compiles a twin with the wrapper (not cached on
   disk), so tests and notebooks can call any kernel; only that direct call pays a compile.
 
@@ -33,6 +36,7 @@ import functools
 import hashlib
 from pathlib import Path
 
+import llvmlite.binding as ll
 import numba
 from numba import types
 from numba.core.caching import FunctionCache
@@ -40,10 +44,11 @@ from numba.core.codegen import JITCodeLibrary, JITCPUCodegen
 from numba.core.compiler import CompilerBase, DefaultPassBuilder
 from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.registry import CPUDispatcher
+from numba.core.targetconfig import ConfigStack
 from numba.core.typed_passes import AnnotateTypes
 from numba.extending import intrinsic
 
-__all__ = ["entry", "njit", "nonliteral"]
+__all__ = ["entry", "njit", "nonliteral", "package_hash"]
 
 _ENTRY_DEFAULTS = {"cache": True, "no_cfunc_wrapper": True}
 
@@ -79,19 +84,83 @@ class _PackageCache(FunctionCache):
         return super()._index_key(sig, codegen) + (package_hash(),)
 
 
+#: the flags numba gives a helper from the kernel whose compile reaches it first, unless the
+#: helper sets them (``CPUTargetOptions.finalize``), with numba's defaults at the top level
+_INHERITED = (("fastmath", None), ("error_model", "python"), ("forceinline", None), ("nrt", True))
+
+
+class _HelperCache(_PackageCache):
+    """A helper's cache (its optimised IR, :class:`_LinkOnlyLibrary`), keyed also on the flags
+    it inherits from the kernel compiling it (:data:`_INHERITED`): an entry compiled under a
+    caller with other flags is not loaded. numba computes the key in ``Dispatcher.compile``,
+    inside the calling kernel's compile, where its flags are the top of the ``ConfigStack``."""
+
+    def __init__(self, py_func, targetoptions):
+        super().__init__(py_func)
+        self._own = dict(targetoptions)
+
+    def _index_key(self, sig, codegen):
+        return super()._index_key(sig, codegen) + (inherited_flags(self._own),)
+
+
+def inherited_flags(own: dict) -> tuple:
+    """The values of :data:`_INHERITED` a helper with the options ``own`` is compiled with now
+    (its own, else those of the kernel being compiled, else numba's defaults), as strings."""
+    stack = ConfigStack()
+    top = stack.top() if stack else None
+    out = []
+    for name, default in _INHERITED:
+        key = "_nrt" if name == "nrt" else name
+        if key in own:
+            out.append(f"{name}={own[key]!s}")
+        elif top is not None:
+            out.append(f"{name}^{getattr(top, name)!s}")
+        else:
+            out.append(f"{name}:{default!s}")
+    return tuple(out)
+
+
 class _LinkOnlyLibrary(JITCodeLibrary):
     """The code library of a helper: optimised LLVM IR that its callers link in, never machine
     code of its own. Numba machine-compiles every library it finalizes, but a helper's code runs
     only as part of its callers' modules (each caller links the IR of its callees and compiles
     all of it), so the helper's own machine code was generated and never executed; for the
-    step and the tyre kernels that was a large part of the cold start. Not cached: the callers'
-    cache entries hold the code, and a process that compiles a new caller compiles the
-    helpers' IR again."""
+    step and the tyre kernels that was a large part of the cold start. Cached as its IR
+    (:meth:`serialize_using_object_code`, :func:`_unserialize_link_only`)."""
 
     def _finalize_final_module(self):
         self._finalize_dynamic_globals()
         self._verify_declare_only_symbols()
         self._finalized = True
+
+    def serialize_using_object_code(self):
+        """The cached form (numba's ``CompileResult._reduce`` calls this): the optimised IR
+        that callers link (its callees' IR linked in), as bitcode; no object code."""
+        self._ensure_finalized()
+        return (self.name, _LINK_ONLY_KIND, self._get_module_for_linking().as_bitcode())
+
+
+_LINK_ONLY_KIND = "abs_gym-link-only"
+_unserialize_library = JITCPUCodegen.unserialize_library
+
+
+def _unserialize_link_only(self, serialized):
+    """numba's ``unserialize_library``, which also rebuilds a helper's cached IR as a finalized
+    :class:`_LinkOnlyLibrary`: its callers link the same IR as from an in-process compile (the
+    bitcode of the same module), so their machine code is the same."""
+    name, kind, data = serialized
+    if kind != _LINK_ONLY_KIND:
+        return _unserialize_library(self, serialized)
+    lib = self.create_library(name)
+    lib.__class__ = _LinkOnlyLibrary
+    mod = ll.parse_bitcode(data)
+    lib._final_module = mod
+    lib._shared_module = mod
+    lib._finalize_final_module()
+    return lib
+
+
+JITCPUCodegen.unserialize_library = _unserialize_link_only
 
 
 _set_env = JITCPUCodegen.set_env
@@ -182,11 +251,13 @@ def _decorate(fn, options, helper: bool):
     opts.setdefault("fastmath", False)
     opts["no_cpython_wrapper"] = True
     opts["nopython"] = True
-    # no machine code and no cache entry of its own (_LinkOnlyLibrary); ``cache`` is accepted
-    # for the callers' sake (their entries hold the helper's code)
+    # no machine code of its own (_LinkOnlyLibrary); its cache entry holds its optimised IR,
+    # which a process compiling a new caller loads instead of typing and lowering it again
     disp = _KernelHelper(py_func=fn, locals={}, targetoptions=opts, pipeline_class=_HelperCompiler)
     if literal_args:
         disp.literal_args = True
+    if cache:
+        disp._cache = _HelperCache(fn, opts)
     return disp
 
 
