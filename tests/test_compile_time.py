@@ -384,11 +384,16 @@ def test_helper_cache_key_holds_the_inherited_flags():
     from numba.core.targetconfig import ConfigStack
 
     top = jit.inherited_flags({})
-    assert top == jit.inherited_flags({}) and "error_model:python" in top
-    own = jit.inherited_flags({"error_model": "numpy", "fastmath": False})
-    assert "error_model=numpy" in own and "fastmath=False" in own
+    assert top == jit.inherited_flags({}) and "error_model=python" in top
+    own = jit.inherited_flags({"error_model": "numpy", "fastmath": {"contract"}})
+    assert "error_model=numpy" in own and "fastmath=FastMathOptions({'contract'})" in own
     flags = Flags()
     flags.error_model = "numpy"
+    flags.nrt = True
     with ConfigStack().enter(flags):
         under = jit.inherited_flags({})
-    assert "error_model^numpy" in under and under != top
+        assert jit.inherited_flags({"error_model": "python"}) == top
+    assert "error_model=numpy" in under and under != top
+    flags.error_model = "python"
+    with ConfigStack().enter(flags):  # a caller with numba's defaults: as at the top level
+        assert jit.inherited_flags({}) == top

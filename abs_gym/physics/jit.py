@@ -41,7 +41,7 @@ import numba
 from numba import types
 from numba.core.caching import FunctionCache
 from numba.core.codegen import JITCodeLibrary, JITCPUCodegen
-from numba.core.compiler import CompilerBase, DefaultPassBuilder
+from numba.core.compiler import CompilerBase, DefaultPassBuilder, Flags
 from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.registry import CPUDispatcher
 from numba.core.targetconfig import ConfigStack
@@ -105,19 +105,20 @@ class _HelperCache(_PackageCache):
 
 def inherited_flags(own: dict) -> tuple:
     """The values of :data:`_INHERITED` a helper with the options ``own`` is compiled with now
-    (its own, else those of the kernel being compiled, else numba's defaults), as strings."""
+    (its own, else those of the kernel being compiled, else numba's defaults), as strings: the
+    same whether it is compiled at the top level or under a caller with the same flags."""
     stack = ConfigStack()
     top = stack.top() if stack else None
-    out = []
+    flags = Flags()
     for name, default in _INHERITED:
         key = "_nrt" if name == "nrt" else name
         if key in own:
-            out.append(f"{name}={own[key]!s}")
+            setattr(flags, name, own[key])
         elif top is not None:
-            out.append(f"{name}^{getattr(top, name)!s}")
-        else:
-            out.append(f"{name}:{default!s}")
-    return tuple(out)
+            setattr(flags, name, getattr(top, name))
+        elif default is not None:
+            setattr(flags, name, default)
+    return tuple(f"{name}={getattr(flags, name)!s}" for name, _ in _INHERITED)
 
 
 class _LinkOnlyLibrary(JITCodeLibrary):
