@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from abs_gym import _background
 from abs_gym.envs import kernel as K
 from abs_gym.envs import observation as ob
 from abs_gym.envs.actions import action_space, observation_space, per_wheel_actions
@@ -100,6 +101,9 @@ class BrakingCore:
         #: the options (:class:`~abs_gym.envs.config.CoreConfig`; ``kwargs`` change them)
         self.config = c = CoreConfig.of(config, **kwargs)
         task = c.task()  # the task's constants first: a bad option fails before the plant
+        # a cold start: the vehicle step in a second process, the env's helpers here meanwhile
+        _background.start(env=True)
+        _background.compile_share()
         self.n = int(n_envs)
         self.parallel = (self.n >= PARALLEL_MIN_ROWS) if c.parallel is None else bool(c.parallel)
         self.sensor: SensorParams = resolve_sensor(c.sensor)
@@ -118,6 +122,7 @@ class BrakingCore:
             controller=BoschAbs(bosch_p), friction_scaling=c.friction_scaling, sensor=self.sensor,
             **({} if c.dt is None else {"dt": c.dt}),
         )  # fmt: skip
+        _background.compile_here()  # (a cold start) the helpers this process compiles
         #: [m] the ECU's calibrated rolling radius (:func:`ecu_radius`); the default Bosch ABS
         #: (``abs_params`` None: the residual mode's) uses the same; a given one its own
         self.r_nominal = ecu_radius(self.sensor, self.batch.sim.tyre, self.batch.sim.vehicle)

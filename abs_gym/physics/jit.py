@@ -48,7 +48,7 @@ from numba.core.targetconfig import ConfigStack
 from numba.core.typed_passes import AnnotateTypes
 from numba.extending import intrinsic
 
-__all__ = ["entry", "njit", "nonliteral", "package_hash"]
+__all__ = ["await_before_compile", "entry", "njit", "nonliteral", "package_hash"]
 
 _ENTRY_DEFAULTS = {"cache": True, "no_cfunc_wrapper": True}
 
@@ -233,6 +233,23 @@ class _KernelHelper(CPUDispatcher):
 
 
 _HELPER_ONLY = ("no_cpython_wrapper", "no_cfunc_wrapper", "nopython")
+
+
+def await_before_compile(disp, hook) -> None:
+    """Run ``hook()`` once before the next compile of the kernel or helper ``disp`` (of any
+    signature; a cached or in-memory one is not a compile... numba's ``Dispatcher.compile`` is
+    called for both, so the hook runs at the first of either): the background compile
+    (:mod:`abs_gym._background`) waits there for the child that compiles it, whose cache entry
+    the compile then loads."""
+    method = type(disp).compile
+
+    def compile(sig):
+        if "compile" in vars(disp):
+            del disp.compile  # numba's own method from now on
+            hook()
+        return method(disp, sig)
+
+    disp.compile = compile
 
 
 def _decorate(fn, options, helper: bool):

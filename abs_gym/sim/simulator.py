@@ -36,6 +36,7 @@ import math
 
 import numpy as np
 
+from abs_gym import _background
 from abs_gym.errors import ConfigError
 from abs_gym.params import loading
 from abs_gym.params.brakes import BrakeParams, default_brakes
@@ -189,6 +190,9 @@ class Simulator:
         dt=DEFAULT_DT,
         friction_scaling: str = DEFAULT_FRICTION_SCALING,
     ):
+        # a cold start compiles the vehicle step in a second process meanwhile
+        _background.start()
+        _background.compile_share()
         self.vehicle: VehicleParams = loading.resolve_params(
             vehicle, VehicleParams, default_vehicle, load_vehicle, "vehicle"
         )
