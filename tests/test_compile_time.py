@@ -397,3 +397,34 @@ def test_helper_cache_key_holds_the_inherited_flags():
     flags.error_model = "python"
     with ConfigStack().enter(flags):  # a caller with numba's defaults: as at the top level
         assert jit.inherited_flags({}) == top
+
+
+def test_an_entry_not_reoptimised_gives_the_same_bits():
+    """``entry(reoptimize=False)`` (the env kernel, ``run_one``): the linked module gets numba's
+    cheap module passes only, not the full -O3 pipeline again; the result is the same bit for
+    bit as a plain entry's, and the option is refused where it does not apply."""
+    from abs_gym.physics.fastmath import sincos_f
+
+    @jit.njit
+    def h(x, k):
+        s = 0.0
+        for i in range(x.shape[0]):
+            a, b = sincos_f(x[i] * k)
+            s += a * b + x[i] / (1.0 + a * a)
+        return s
+
+    def body(x):
+        return h(x, 0.7) - h(x, 1.3)
+
+    plain = jit.entry(cache=False)(body)
+    linked = jit.entry(cache=False, reoptimize=False)(body)
+    x = np.linspace(-4.0, 4.0, 257)
+    assert plain(x).hex() == linked(x).hex()
+    (cres,) = linked.overloads.values()
+    assert type(cres.library) is jit._NoReoptLibrary
+    (cres,) = plain.overloads.values()
+    assert type(cres.library) is not jit._NoReoptLibrary
+    with pytest.raises(TypeError):
+        jit.njit(reoptimize=False)(body)
+    with pytest.raises(TypeError):
+        jit.entry(reoptimize=False, parallel=True)(body)

@@ -463,7 +463,7 @@ def env_row(
     return -1, terminated, truncated
 
 
-@entry(cache=True)
+@entry(cache=True, reoptimize=False)
 def env_step_serial(
     X, RS, E, pv, p, q, qb, qa, ROAD, QS, ST, SV, PT, PVV, ACT, CMD, dt, n_sub, cst, OBS, TERMS,
     FLAGS, BAD,

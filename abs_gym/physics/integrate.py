@@ -815,7 +815,7 @@ def init_state(x, rs, pv, p, q, qa, qs, v0):
     sensors_init(x, qs, 0.0)
 
 
-@entry(cache=True)
+@entry(cache=True, reoptimize=False)
 def run_one(
     x, rs, pv, p, q, qb, qa, road, qs, st, sv, pt, pvv, cmd, dt, n_steps, rec_every, rec, slots,
     t_min_stop,

@@ -24,6 +24,10 @@ compiles of ``f``, 7 needless specialisations under the env's first step);
 chooses its formula (the string steps: the compiled code depends on the constant, and so does
 the rounding of the lanes' ``_strings4``, which contracts to FMA).
 :func:`nonliteral` does the same for one argument of a call (also of an entry kernel).
+``entry(reoptimize=False)`` (the env kernel, ``run_one``): the kernel's linked module, whose
+code is nearly all its helpers' (each optimised by its own library already), gets numba's cheap
+module passes only, not the full -O3 pipeline once more (:class:`_NoReoptLibrary`); the same
+results bit for bit, the same run time (docs/performance.md), ~60-70 % less LLVM time for it.
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 ``error_model``, ``parallel``...); ``cache`` may be turned off. A helper without ``fastmath``
 gets ``fastmath=False``, not numba's flags of its first caller (which made the step's last bits
@@ -40,7 +44,7 @@ import llvmlite.binding as ll
 import numba
 from numba import types
 from numba.core.caching import FunctionCache
-from numba.core.codegen import JITCodeLibrary, JITCPUCodegen
+from numba.core.codegen import JITCodeLibrary, JITCPUCodegen, remove_redundant_nrt_refct
 from numba.core.compiler import CompilerBase, DefaultPassBuilder, Flags
 from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.registry import CPUDispatcher
@@ -197,6 +201,56 @@ class _LinkOnly(LoweringPass):
         return False
 
 
+class _NoReoptLibrary(JITCodeLibrary):
+    """The code library of an entry kernel whose code is its callees' (``entry(reoptimize=
+    False)``): its final module, the kernel's own IR with the optimised IR of every helper
+    linked in, gets numba's cheap module passes (LLVM's inliner at -O0 and the reference-count
+    pruning) but not the full -O3 module pipeline again, which would optimise once more each
+    helper that its own library has optimised already and inline the whole step into each of
+    its call sites (the env kernel has two), doubling its machine code. For a kernel whose
+    time goes into its helpers, not one whose own loops need optimising."""
+
+    def _optimize_final_module(self):
+        mpm, mpb = self._codegen._module_pass_manager(
+            loop_vectorize=self._codegen._loopvect,
+            slp_vectorize=False,
+            opt=self._codegen._opt_level,
+            cost="cheap",
+        )
+        with self._recorded_timings.record("Module passes (cheap only)", mpb):
+            mpm.run(self._final_module, mpb)
+        if not numba.core.config.LLVM_REFPRUNE_PASS:
+            self._final_module = remove_redundant_nrt_refct(self._final_module)
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
+class _NoReopt(LoweringPass):
+    """Gives the entry kernel being compiled a :class:`_NoReoptLibrary`."""
+
+    _name = "abs_gym_no_reopt_library"
+
+    def __init__(self):
+        LoweringPass.__init__(self)
+
+    def run_pass(self, state):
+        if state.library is None:
+            lib = state.targetctx.codegen().create_library(state.func_id.func_qualname)
+            lib.__class__ = _NoReoptLibrary
+            lib.enable_object_caching()  # as numba's lowering does: an entry caches its object code
+            state.library = lib
+        return False
+
+
+class _NoReoptCompiler(CompilerBase):
+    """numba's nopython pipeline with :class:`_NoReopt` before the lowering."""
+
+    def define_pipelines(self):
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_NoReopt, AnnotateTypes)
+        pm.finalize()
+        return [pm]
+
+
 class _HelperCompiler(CompilerBase):
     """numba's nopython pipeline with :class:`_LinkOnly` before the lowering."""
 
@@ -258,6 +312,10 @@ def _decorate(fn, options, helper: bool):
     cache = opts.pop("cache")
     if not helper and "literal_args" in opts:
         raise TypeError("literal_args is an option of helpers (jit.njit)")
+    if not opts.pop("reoptimize", True):
+        if helper or opts.get("parallel"):
+            raise TypeError("reoptimize is an option of serial entry kernels (jit.entry)")
+        opts["pipeline_class"] = _NoReoptCompiler
     if not helper or opts.get("parallel"):
         disp = numba.njit(**opts)(fn)
         if cache:
