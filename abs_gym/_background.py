@@ -250,7 +250,10 @@ def start(env: bool = False) -> bool:
         except Exception:  # any trouble: this process compiles the step itself
             return False
         _state["started"] = True
+        from abs_gym import _compile_notice
         from abs_gym.physics import jit
+
+        _compile_notice.set_split(True)  # the compile line says two processes
 
         # the first compile of the step waits for the child (then loads the step it saved)
         jit.await_before_compile(step, wait)

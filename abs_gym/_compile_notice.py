@@ -15,14 +15,27 @@ import sys
 from numba.core import event
 
 #: what the line says about the duration: the cold start of ``python -m abs_gym.bench startup``
-#: on the reference 2-core machine, ~32 s idle (measured) and 35-40 s with other jobs on it
-#: (docs/performance.md, "The cold start")
-EXPECTED = "about half a minute on two cores, longer when they are busy"
+#: on the reference 2-core machine (docs/performance.md, "The cold start"): in one process
+#: ~30 s idle, longer with other jobs on the machine; with the vehicle step compiled in a
+#: second process on the free core (:mod:`abs_gym._background`) ~15-20 s
+EXPECTED = "about half a minute, longer when the machine is busy"
+EXPECTED_SPLIT = "about 15-20 s, in two processes"
 
-_MESSAGE = (
-    "abs_gym: compiling the simulator's numba kernels (first run after an install or an "
-    f"update: {EXPECTED}; cached on disk afterwards) ..."
-)
+_state = {"split": False}
+
+
+def set_split(split: bool = True) -> None:
+    """The compile runs in two processes (:mod:`abs_gym._background`): the line says so."""
+    _state["split"] = bool(split)
+
+
+def message() -> str:
+    """The line (its expected duration as :func:`set_split` last said)."""
+    expected = EXPECTED_SPLIT if _state["split"] else EXPECTED
+    return (
+        "abs_gym: compiling the simulator's numba kernels (first run after an install or an "
+        f"update: {expected}; cached on disk afterwards) ..."
+    )
 
 
 class _FirstCompile(event.Listener):
@@ -39,7 +52,7 @@ class _FirstCompile(event.Listener):
         self.done = True
         if os.environ.get("ABS_GYM_QUIET_COMPILE", "") not in ("", "0"):
             return
-        print(_MESSAGE, file=sys.stderr, flush=True)
+        print(message(), file=sys.stderr, flush=True)
 
     def on_end(self, ev) -> None:
         pass

@@ -112,8 +112,19 @@ def test_compile_notice_once_and_only_for_the_package(capsys, monkeypatch):
     lis.on_start(_Ev("abs_gym.physics.integrate"))
     err = capsys.readouterr().err
     assert "compiling" in err and err.count("\n") == 1
+    assert _compile_notice.EXPECTED in err
     lis.on_start(_Ev("abs_gym.envs.kernel"))
     assert capsys.readouterr().err == ""
+
+
+def test_compile_notice_says_two_processes_with_the_background_compile(capsys, monkeypatch):
+    monkeypatch.delenv("ABS_GYM_QUIET_COMPILE", raising=False)
+    monkeypatch.setitem(_compile_notice._state, "split", False)
+    _compile_notice.set_split(True)
+    lis = _compile_notice._FirstCompile()
+    lis.on_start(_Ev("abs_gym.physics.integrate"))
+    err = capsys.readouterr().err
+    assert _compile_notice.EXPECTED_SPLIT in err and "two processes" in err
 
 
 def test_compile_notice_can_be_silenced(capsys, monkeypatch):

@@ -4,7 +4,8 @@ Every ``import`` and ``from ... import`` of a module counts, function-local ones
 import hides a cycle, it does not remove it); imports under ``if TYPE_CHECKING:`` do not (they
 never run). The layers, lowest first (docs/architecture.md, "Layers"):
 
-    abs_gym.errors, abs_gym.units  <  abs_gym._paths, abs_gym._compile_notice, abs_gym._png  <  physics  <  params  <  sim, tyre  <  envs
+    abs_gym.errors, abs_gym.units  <  abs_gym._paths, abs_gym._compile_notice, abs_gym._png  <  physics
+        <  params, abs_gym._background  <  sim, tyre  <  envs
         <  abs_gym (the package's public API)  <  paper, bench, other top-level modules
         <  agents
 
@@ -27,6 +28,7 @@ RANK = {
     "abs_gym._png": 1,
     "abs_gym.physics": 2,
     "abs_gym.params": 3,
+    "abs_gym._background": 3,
     "abs_gym.sim": 4,
     "abs_gym.tyre": 4,
     "abs_gym.envs": 5,
