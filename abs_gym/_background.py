@@ -6,13 +6,15 @@ waits for one long chain of compiles, more than half of it the vehicle step
 docs/performance.md, "The cold start"). When a core is free, the first env (or
 :class:`~abs_gym.sim.simulator.Simulator`) of a process whose cache has no step yet starts
 ``python -m abs_gym._background``, which compiles ``step_ws`` while this process compiles the
-rest (the surface's friction factors, the env's ECU and task helpers, ``init_state``). When
-this process reaches the step it waits for the child and loads the step from the cache: a
+rest (the surface's friction factors, the env's ECU and task helpers, ``init_state``, and first
+the parts of the step that the child reaches last: :data:`STEP_SHARE`). For an env's process
+the child compiles the env's serial kernel with the step under it (:data:`ENV_STEP`), whose
+machine code this process then loads; for a simulator's, the step alone. When this process
+reaches the step (or the env kernel) it waits for the child and loads it from the cache: a
 helper's cache entry holds its optimised LLVM IR (:class:`abs_gym.physics.jit._HelperCache`),
-and since every helper's flags are its own or keyed (the fast-math pin, the inherited flags in
-the key), the IR is the one this process would have compiled, so the machine code and the
-results are the same bit for bit (tests; docs/performance.md). Both processes load what the
-other has saved (the child the Magic Formula helpers of ``make``, this process the step).
+and since every helper's flags are its own or part of its key (the fast-math pin, the inherited
+flags), the code is the code this process would have compiled, so the results are the same bit
+for bit (tests; docs/performance.md). Both processes load what the other has saved.
 
 * Only when the step is not in the cache (for this package's sources), caching is on, a core
   besides this process's is idle (:func:`free_cpus`, sampled over 0.1 s: on a machine whose
@@ -53,6 +55,10 @@ MIN_FREE = 1.5
 
 #: the step the child compiles (module, function)
 STEP = ("abs_gym.physics.integrate", "step_ws")
+#: what the child compiles for an env's process: the env's serial kernel as a whole (the step
+#: under it; ``V`` a float64 matrix, ``B`` a bool matrix, ``I`` an int64 vector), so that this
+#: process loads its machine code instead of linking and compiling it after the wait
+ENV_STEP = ("abs_gym.envs.kernel", "env_step_serial", "VVVvvvvvVVVVVVVVfivVVBI")
 #: compiled first by the process that started the child, as the step calls them (argument
 #: kinds: ``v`` a float64 vector, ``f`` float64, ``i`` int64): parts of the step that the
 #: child reaches last (the scalar tyre path, the sensors' output), so that it loads them from
@@ -95,7 +101,14 @@ def kinds_signature(kinds: str) -> tuple:
     """numba argument types of a kinds string (:data:`FOREGROUND_ENV`)."""
     from numba import types
 
-    of = {"v": types.Array(types.float64, 1, "C"), "f": types.float64, "i": types.int64}
+    of = {
+        "v": types.Array(types.float64, 1, "C"),
+        "V": types.Array(types.float64, 2, "C"),
+        "B": types.Array(types.boolean, 2, "C"),
+        "I": types.Array(types.int64, 1, "C"),
+        "f": types.float64,
+        "i": types.int64,
+    }
     return tuple(of[k] for k in kinds)
 
 
@@ -239,7 +252,7 @@ def start(env: bool = False) -> bool:
                 lock.unlink(missing_ok=True)
                 fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
                 child = subprocess.Popen(
-                    [sys.executable, "-m", "abs_gym._background", str(lock)],
+                    [sys.executable, "-m", "abs_gym._background", str(lock), "env" if env else "step"],
                     env=_child_env(), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL, close_fds=True,
                 )  # fmt: skip
@@ -255,8 +268,12 @@ def start(env: bool = False) -> bool:
 
         _compile_notice.set_split(True)  # the compile line says two processes
 
-        # the first compile of the step waits for the child (then loads the step it saved)
+        # the first compile of the step (and of the env kernel) waits for the child, then loads
+        # what it saved
         jit.await_before_compile(step, wait)
+        if env:
+            kern = dispatcher(*ENV_STEP[:2])
+            jit.await_before_compile(kern, lambda: wait(target=kern))
         return True
 
 
@@ -290,13 +307,13 @@ def compile_here() -> None:
     _compile_all(FOREGROUND_ENV)
 
 
-def wait(timeout: float = WAIT_S) -> bool:
-    """Block until the child has saved the step or is gone (at most ``timeout``: then it is
-    killed); True if the step is in the cache. The step's compile then loads it, or compiles
-    it here."""
+def wait(timeout: float = WAIT_S, target=None) -> bool:
+    """Block until the child has saved the step (or ``target``, a dispatcher) or is gone (at
+    most ``timeout``: then it is killed); True if it is in the cache. The compile then loads
+    it, or compiles it here."""
     child = _state["child"]
     lock = _state["lock"]
-    step = _step()
+    step = _step() if target is None else target
     t_end = time.monotonic() + timeout
     while time.monotonic() < t_end:
         if _cached(step):
@@ -336,9 +353,9 @@ def _log_compiles(path: str) -> None:
     event.register("numba:compile", _Log())
 
 
-def _child(lock: str) -> int:
-    """The child: compile the step (its cache entry is saved as it finishes), then remove the
-    lock file."""
+def _child(lock: str, what: str = "step") -> int:
+    """The child: compile the step (``what`` "step") or the env kernel with the step under it
+    ("env"; each cache entry is saved as its compile ends), then remove the lock file."""
     timer = threading.Timer(CHILD_LIMIT_S, lambda: os._exit(3))
     timer.daemon = True
     timer.start()
@@ -346,7 +363,10 @@ def _child(lock: str) -> int:
     if log:
         _log_compiles(log)
     try:
-        _step().compile(step_signature())
+        if what == "env":
+            dispatcher(*ENV_STEP[:2]).compile(kinds_signature(ENV_STEP[2]))
+        else:
+            _step().compile(step_signature())
         return 0
     finally:
         try:
@@ -357,4 +377,4 @@ def _child(lock: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(_child(sys.argv[1]))
+    sys.exit(_child(*sys.argv[1:3]))

@@ -103,6 +103,20 @@ def test_the_signatures_are_the_step_callers():
     assert bg.kinds_signature("ivf") == (typeof(1), typeof(v), typeof(1.0))
 
 
+def test_the_env_kernel_signature_is_the_envs():
+    """The child's env kernel (``ENV_STEP``) has the argument types an env's reset and step
+    call it with (else this process would compile it again after the wait)."""
+    import gymnasium as gym
+
+    from abs_gym.envs import kernel as K
+
+    env = gym.make("abs_gym/AbsBraking-v3")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    assert bg.kinds_signature(bg.ENV_STEP[2]) in K.env_step_serial.signatures
+    assert bg.dispatcher(*bg.ENV_STEP[:2]) is K.env_step_serial
+
+
 _HASHES = r"""
 import hashlib, json, sys
 import gymnasium as gym
