@@ -70,21 +70,22 @@ def test_a_lock_of_a_dead_process_counts_as_absent(tmp_path):
     assert bg._lock_owner(lock) == -1  # being created
 
 
-def test_a_failed_or_killed_child_ends_the_wait(fresh_state):
+def test_a_failed_or_killed_child_ends_the_wait(fresh_state, monkeypatch):
     """``wait`` returns (False: this process compiles the step itself) as soon as the child is
     gone, whether it failed or was killed; a child that outlives the wait is killed."""
+    monkeypatch.setattr(bg, "_cached", lambda disp: False)  # the child saved nothing
     for code in ("import sys; sys.exit(3)", "import time; time.sleep(60)"):
         child = subprocess.Popen([sys.executable, "-c", code])
         bg._state["child"] = child
         if "sleep" in code:
             child.kill()
         t0 = time.monotonic()
-        assert bg.wait(timeout=30.0) in (False, True)  # True only if a step is cached already
+        assert bg.wait(timeout=30.0) is False
         assert time.monotonic() - t0 < 10.0
         assert child.poll() is not None
     slow = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     bg._state["child"] = slow
-    bg.wait(timeout=0.2)
+    assert bg.wait(timeout=0.2) is False
     assert slow.poll() is not None  # killed at the end of the wait
 
 
