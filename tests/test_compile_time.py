@@ -106,6 +106,7 @@ class _Ev:
 
 def test_compile_notice_once_and_only_for_the_package(capsys, monkeypatch):
     monkeypatch.delenv("ABS_GYM_QUIET_COMPILE", raising=False)
+    monkeypatch.setitem(_compile_notice._state, "split", False)  # no background compile
     lis = _compile_notice._FirstCompile()
     lis.on_start(_Ev("numpy.something"))
     assert capsys.readouterr().err == ""
