@@ -27,7 +27,8 @@ the rounding of the lanes' ``_strings4``, which contracts to FMA).
 ``entry(reoptimize=False)`` (the env kernel, ``run_one``): the kernel's linked module, whose
 code is nearly all its helpers' (each optimised by its own library already), gets numba's cheap
 module passes only, not the full -O3 pipeline once more (:class:`_NoReoptLibrary`); the same
-results bit for bit, the same run time (docs/performance.md), ~60-70 % less LLVM time for it.
+results bit for bit, the same run time, less LLVM time (the env kernel's -27 %, ``run_one``'s
+-66 %; docs/performance.md, "The cold start (tenth session)").
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 ``error_model``, ``parallel``...); ``cache`` may be turned off. A helper without ``fastmath``
 gets ``fastmath=False``, not numba's flags of its first caller (which made the step's last bits
@@ -290,11 +291,10 @@ _HELPER_ONLY = ("no_cpython_wrapper", "no_cfunc_wrapper", "nopython")
 
 
 def await_before_compile(disp, hook) -> None:
-    """Run ``hook()`` once before the next compile of the kernel or helper ``disp`` (of any
-    signature; a cached or in-memory one is not a compile... numba's ``Dispatcher.compile`` is
-    called for both, so the hook runs at the first of either): the background compile
-    (:mod:`abs_gym._background`) waits there for the child that compiles it, whose cache entry
-    the compile then loads."""
+    """Run ``hook()`` once, before the first ``Dispatcher.compile`` of the kernel or helper
+    ``disp`` (any signature; numba calls it for a cache load too, so the hook runs before the
+    first of either): the background compile (:mod:`abs_gym._background`) waits there for the
+    child that compiles ``disp``, whose cache entry the compile then loads."""
     method = type(disp).compile
 
     def compile(sig):
