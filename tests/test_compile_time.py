@@ -106,14 +106,26 @@ class _Ev:
 
 def test_compile_notice_once_and_only_for_the_package(capsys, monkeypatch):
     monkeypatch.delenv("ABS_GYM_QUIET_COMPILE", raising=False)
+    monkeypatch.setitem(_compile_notice._state, "split", False)  # no background compile
     lis = _compile_notice._FirstCompile()
     lis.on_start(_Ev("numpy.something"))
     assert capsys.readouterr().err == ""
     lis.on_start(_Ev("abs_gym.physics.integrate"))
     err = capsys.readouterr().err
     assert "compiling" in err and err.count("\n") == 1
+    assert _compile_notice.EXPECTED in err
     lis.on_start(_Ev("abs_gym.envs.kernel"))
     assert capsys.readouterr().err == ""
+
+
+def test_compile_notice_says_two_processes_with_the_background_compile(capsys, monkeypatch):
+    monkeypatch.delenv("ABS_GYM_QUIET_COMPILE", raising=False)
+    monkeypatch.setitem(_compile_notice._state, "split", False)
+    _compile_notice.set_split(True)
+    lis = _compile_notice._FirstCompile()
+    lis.on_start(_Ev("abs_gym.physics.integrate"))
+    err = capsys.readouterr().err
+    assert _compile_notice.EXPECTED_SPLIT in err and "two processes" in err
 
 
 def test_compile_notice_can_be_silenced(capsys, monkeypatch):
@@ -300,3 +312,131 @@ def test_a_formula_helpers_flags_do_not_depend_on_its_first_caller():
 
     assert lanes_like(3.0, 0.5) == make_like(3.0, 0.5) == 2.5
     assert _helper_flags(first_fast) == _helper_flags(first_plain)
+
+
+_IR_MODULE = """
+import hashlib, json, sys
+import numpy as np
+from abs_gym.physics import jit
+from abs_gym.physics.fastmath import sincos_f
+
+@jit.njit
+def h(x, k):
+    s = 0.0
+    for i in range(x.shape[0]):
+        a, b = sincos_f(x[i] * k)
+        s += a * b + x[i] / (1.0 + a * a)
+    return s
+
+@jit.entry
+def a(x):
+    return h(x, 0.5)
+
+@jit.entry(cache=False)
+def b(x):
+    return h(x, 1.5) - 1.0
+
+@jit.entry(cache=False, error_model="numpy")
+def c(x):
+    return h(x, 1.5) - 1.0
+
+x = np.linspace(-3.0, 3.0, 101)
+if "stale" in sys.argv:  # as if a package module had changed since the entry was saved
+    jit.package_hash = lambda: "another tree"
+if sys.argv[1] == "a":
+    a(x)
+if sys.argv[1] == "c":  # h inherits c's error model: another entry than b's
+    b = c
+out = {"b": float(b(x)).hex(), "hits": sum(h._cache_hits.values()),
+       "asm": hashlib.sha256(b.inspect_asm(b.signatures[0]).encode()).hexdigest(),
+       "link_only": type(next(iter(h.overloads.values())).library) is jit._LinkOnlyLibrary}
+print("OUT " + json.dumps(out))
+"""
+
+
+def test_helper_ir_cache_round_trip(tmp_path):
+    """A helper's cache entry holds its optimised IR: a process that compiles a new caller loads
+    it (no typing or lowering of the helper) and the caller's machine code and result are those
+    of a process that compiled the helper itself."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "irmod.py").write_text(_IR_MODULE)
+
+    def run(cache, *args):
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), ABS_GYM_QUIET_COMPILE="1")
+        env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), env.get("PYTHONPATH", "")])
+        r = subprocess.run(
+            [sys.executable, str(tmp_path / "irmod.py"), *args],
+            env=env, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+        (line,) = [s for s in r.stdout.splitlines() if s.startswith("OUT ")]
+        return json.loads(line[4:])
+
+    shared = tmp_path / "cache"
+    first = run(shared, "a")  # compiles h (and a), saves h's IR
+    loaded = run(shared, "b")  # compiles b only: h from the cache
+    fresh = run(tmp_path / "fresh", "b")  # h compiled in-process
+    assert first["hits"] == 0 and fresh["hits"] == 0
+    assert loaded["hits"] == 1 and loaded["link_only"] and fresh["link_only"]
+    assert loaded["b"] == fresh["b"]
+    assert loaded["asm"] == fresh["asm"]
+    # not loaded: an entry of other package sources, or of other flags inherited from the caller
+    assert run(shared, "b", "stale")["hits"] == 0
+    other = run(shared, "c")
+    assert other["hits"] == 0 and other["b"] == fresh["b"]
+
+
+def test_helper_cache_key_holds_the_inherited_flags():
+    """The flags a helper takes from the kernel compiling it are part of its cache key: its own
+    where it sets them, the caller's (the top of numba's ``ConfigStack``) otherwise."""
+    from numba.core.compiler import Flags
+    from numba.core.targetconfig import ConfigStack
+
+    top = jit.inherited_flags({})
+    assert top == jit.inherited_flags({}) and "error_model=python" in top
+    own = jit.inherited_flags({"error_model": "numpy", "fastmath": {"contract"}})
+    assert "error_model=numpy" in own and "fastmath=FastMathOptions({'contract'})" in own
+    flags = Flags()
+    flags.error_model = "numpy"
+    flags.nrt = True
+    with ConfigStack().enter(flags):
+        under = jit.inherited_flags({})
+        assert jit.inherited_flags({"error_model": "python"}) == top
+    assert "error_model=numpy" in under and under != top
+    flags.error_model = "python"
+    with ConfigStack().enter(flags):  # a caller with numba's defaults: as at the top level
+        assert jit.inherited_flags({}) == top
+
+
+def test_an_entry_not_reoptimised_gives_the_same_bits():
+    """``entry(reoptimize=False)`` (the env kernel, ``run_one``): the linked module gets numba's
+    cheap module passes only, not the full -O3 pipeline again; the result is the same bit for
+    bit as a plain entry's, and the option is refused where it does not apply."""
+    from abs_gym.physics.fastmath import sincos_f
+
+    @jit.njit
+    def h(x, k):
+        s = 0.0
+        for i in range(x.shape[0]):
+            a, b = sincos_f(x[i] * k)
+            s += a * b + x[i] / (1.0 + a * a)
+        return s
+
+    def body(x):
+        return h(x, 0.7) - h(x, 1.3)
+
+    plain = jit.entry(cache=False)(body)
+    linked = jit.entry(cache=False, reoptimize=False)(body)
+    x = np.linspace(-4.0, 4.0, 257)
+    assert plain(x).hex() == linked(x).hex()
+    (cres,) = linked.overloads.values()
+    assert type(cres.library) is jit._NoReoptLibrary
+    (cres,) = plain.overloads.values()
+    assert type(cres.library) is not jit._NoReoptLibrary
+    with pytest.raises(TypeError):
+        jit.njit(reoptimize=False)(body)
+    with pytest.raises(TypeError):
+        jit.entry(reoptimize=False, parallel=True)(body)
