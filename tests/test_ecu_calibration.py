@@ -226,3 +226,51 @@ def test_policy_slip_features_use_the_envs_radius():
     env.reset(seed=0, options=STRAIGHT_DRY)
     pol.reset(env)
     assert pol.io.r_nominal == pytest.approx(env.unwrapped.core.rolling_radius[0], rel=1e-15)
+
+
+def test_the_ecu_radius_compiles_nothing_in_a_warm_process(tmp_path):
+    """The effective rolling radius of a tyre the env is given comes from a cached entry kernel:
+    a second process on the same cache compiles no kernel of the package (a helper called from
+    Python would compile an uncached twin, and print the compile line, in every process), and
+    it equals the helper's value at each load."""
+    import os
+    import subprocess
+    import sys
+
+    from abs_gym.physics.magic_formula import mf_effective_radius
+    from abs_gym.sim.calibration import _effective_radii
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "tyre" / "pac2002_185_65R15.tir"
+    tyre = read_tir(path)
+    p = np.ascontiguousarray(tyre.pack(), dtype=np.float64)
+    loads = np.array([3000.0, 4200.0, 5100.5])
+    np.testing.assert_array_equal(
+        _effective_radii(p, loads), [mf_effective_radius(p, float(fz)) for fz in loads]
+    )
+    script = f"""
+import sys
+from numba.core import event
+seen = []
+class L(event.Listener):
+    def on_start(self, ev):
+        d = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
+        m = getattr(getattr(d, "py_func", None), "__module__", "") or ""
+        if m.startswith("abs_gym"):
+            seen.append(m)
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", L())
+from abs_gym.params.tir import read_tir
+from abs_gym.params.vehicle import default_vehicle
+from abs_gym.sim.calibration import static_rolling_radius
+r = static_rolling_radius(read_tir({str(path)!r}), default_vehicle())
+print(len(seen), r.hex())
+"""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    runs = [
+        subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
+        for _ in range(2)
+    ]
+    assert all(r.returncode == 0 for r in runs), runs[-1].stderr
+    (n1, r1), (n2, r2) = (r.stdout.split() for r in runs)
+    assert int(n1) > 0 and int(n2) == 0 and r1 == r2

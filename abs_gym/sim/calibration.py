@@ -33,6 +33,7 @@ from abs_gym.params.abs import default_bosch_abs
 from abs_gym.params.tir import default_tyre
 from abs_gym.params.tyre import TyreParams
 from abs_gym.params.vehicle import VehicleParams
+from abs_gym.physics.jit import entry
 from abs_gym.physics.magic_formula import mf_effective_radius
 
 
@@ -47,12 +48,22 @@ def calibrated_r_nominal() -> float:
     return float(default_bosch_abs().r_nominal)
 
 
+@entry(cache=True)
+def _effective_radii(p, loads):
+    """The Magic Formula's effective rolling radius at each load (a cached entry kernel: a
+    helper called from Python would compile an uncached twin in every process)."""
+    out = np.empty(loads.shape[0])
+    for i in range(loads.shape[0]):
+        out[i] = mf_effective_radius(p, loads[i])
+    return out
+
+
 def static_rolling_radius(tyre: TyreParams, vehicle: VehicleParams) -> float:
     """[m] the mean over the four wheels of the tyre's effective rolling radius at the
     vehicle's static wheel loads."""
     p = np.ascontiguousarray(tyre.pack(), dtype=np.float64)
-    loads = vehicle.static_wheel_loads
-    return float(np.mean([mf_effective_radius(p, float(fz)) for fz in loads]))
+    loads = np.ascontiguousarray(vehicle.static_wheel_loads, dtype=np.float64)
+    return float(np.mean(list(_effective_radii(p, loads))))
 
 
 def ecu_rolling_radius(tyre: TyreParams, vehicle: VehicleParams) -> float:
