@@ -184,12 +184,13 @@ def _set_env_if_loaded(self, env_name, env):
 JITCPUCodegen.set_env = _set_env_if_loaded
 
 
-@register_pass(mutates_CFG=False, analysis_only=False)
-class _LinkOnly(LoweringPass):
-    """Gives the function being compiled a :class:`_LinkOnlyLibrary` (before the lowering
-    pass, which would otherwise create an ordinary one)."""
+class _LibraryPass(LoweringPass):
+    """Gives the function being compiled a code library of class ``library`` (before the
+    lowering pass, which would otherwise create an ordinary one); with ``object_code`` the
+    library caches its object code, as numba's lowering sets up an entry's."""
 
-    _name = "abs_gym_link_only_library"
+    library: type | None = None
+    object_code = False
 
     def __init__(self):
         LoweringPass.__init__(self)
@@ -197,9 +198,19 @@ class _LinkOnly(LoweringPass):
     def run_pass(self, state):
         if state.library is None:
             lib = state.targetctx.codegen().create_library(state.func_id.func_qualname)
-            lib.__class__ = _LinkOnlyLibrary
+            lib.__class__ = self.library
+            if self.object_code:
+                lib.enable_object_caching()
             state.library = lib
         return False
+
+
+@register_pass(mutates_CFG=False, analysis_only=False)
+class _LinkOnly(_LibraryPass):
+    """Gives the function being compiled a :class:`_LinkOnlyLibrary`."""
+
+    _name = "abs_gym_link_only_library"
+    library = _LinkOnlyLibrary
 
 
 class _NoReoptLibrary(JITCodeLibrary):
@@ -225,41 +236,37 @@ class _NoReoptLibrary(JITCodeLibrary):
 
 
 @register_pass(mutates_CFG=False, analysis_only=False)
-class _NoReopt(LoweringPass):
+class _NoReopt(_LibraryPass):
     """Gives the entry kernel being compiled a :class:`_NoReoptLibrary`."""
 
     _name = "abs_gym_no_reopt_library"
-
-    def __init__(self):
-        LoweringPass.__init__(self)
-
-    def run_pass(self, state):
-        if state.library is None:
-            lib = state.targetctx.codegen().create_library(state.func_id.func_qualname)
-            lib.__class__ = _NoReoptLibrary
-            lib.enable_object_caching()  # as numba's lowering does: an entry caches its object code
-            state.library = lib
-        return False
+    library = _NoReoptLibrary
+    object_code = True
 
 
-class _NoReoptCompiler(CompilerBase):
+class _PassCompiler(CompilerBase):
+    """numba's nopython pipeline with ``lowering_pass`` (a :class:`_LibraryPass`) before the
+    lowering."""
+
+    lowering_pass: type | None = None
+
+    def define_pipelines(self):
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(self.lowering_pass, AnnotateTypes)
+        pm.finalize()
+        return [pm]
+
+
+class _NoReoptCompiler(_PassCompiler):
     """numba's nopython pipeline with :class:`_NoReopt` before the lowering."""
 
-    def define_pipelines(self):
-        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
-        pm.add_pass_after(_NoReopt, AnnotateTypes)
-        pm.finalize()
-        return [pm]
+    lowering_pass = _NoReopt
 
 
-class _HelperCompiler(CompilerBase):
+class _HelperCompiler(_PassCompiler):
     """numba's nopython pipeline with :class:`_LinkOnly` before the lowering."""
 
-    def define_pipelines(self):
-        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
-        pm.add_pass_after(_LinkOnly, AnnotateTypes)
-        pm.finalize()
-        return [pm]
+    lowering_pass = _LinkOnly
 
 
 class _KernelHelper(CPUDispatcher):

@@ -63,7 +63,7 @@ def static_rolling_radius(tyre: TyreParams, vehicle: VehicleParams) -> float:
     vehicle's static wheel loads."""
     p = np.ascontiguousarray(tyre.pack(), dtype=np.float64)
     loads = np.ascontiguousarray(vehicle.static_wheel_loads, dtype=np.float64)
-    return float(np.mean(list(_effective_radii(p, loads))))
+    return float(np.mean(_effective_radii(p, loads)))
 
 
 def ecu_rolling_radius(tyre: TyreParams, vehicle: VehicleParams) -> float:
