@@ -14,7 +14,7 @@ from agents.evaluate import SB3Policy, evaluate_policy, summarise
 from agents.policy_io import find_policy_io
 from agents.run_files import save_model
 from agents.scores import CRITERION_KEYS, entry_score, validation_scores
-from agents.validation import episode_pairs, group_vs_bosch, validation_suite
+from agents.validation import episode_key, episode_pairs, group_vs_bosch, validation_suite
 
 
 class BoschEvalCallback(BaseCallback):
@@ -117,7 +117,7 @@ class BoschEvalCallback(BaseCallback):
         episodes = list(rows)
         rows = summarise(rows)
         bosch = self._bosch_rows()
-        if [_key(r) for r in episodes] != [_key(b) for b in self._bosch_episodes]:
+        if [episode_key(r) for r in episodes] != [episode_key(b) for b in self._bosch_episodes]:
             raise ValueError("the learned policy's and Bosch's validation episodes differ")
         ratios = [
             r["braking_distance_m"] / b["braking_distance_m"]
@@ -166,11 +166,6 @@ class BoschEvalCallback(BaseCallback):
             self.best_file.write_text(json.dumps(entry))
         if snapshot is not None:
             shutil.rmtree(snapshot, ignore_errors=True)
-
-
-def _key(row: dict) -> tuple:
-    """One validation episode's identity (its cell and reset seed)."""
-    return (row["tyre_model"], row["surface"], row["manoeuvre"], row.get("seed"))
 
 
 def make_callbacks(cfg: TrainConfig, run_dir: Path, evaluator=None) -> list[BaseCallback]:

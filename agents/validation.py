@@ -119,8 +119,13 @@ def validation_suite(ev: EvalConfig, env: EnvConfig) -> list[Case]:
     return out
 
 
-def _episode_key(row: Mapping[str, Any]) -> tuple:
-    return (row["tyre_model"], row["surface"], row["manoeuvre"], row["seed"], row["plant"])
+def episode_key(row: Mapping[str, Any]) -> tuple:
+    """One validation episode's identity: its cell, reset seed, plant and road (the last two
+    absent on the default plant)."""
+    return (
+        row["tyre_model"], row["surface"], row["manoeuvre"], row.get("seed"), row.get("plant"),
+        row.get("road"),
+    )  # fmt: skip
 
 
 def episode_pairs(rows: Sequence[Mapping], bosch: Sequence[Mapping]) -> list[dict[str, Any]]:
@@ -128,9 +133,7 @@ def episode_pairs(rows: Sequence[Mapping], bosch: Sequence[Mapping]) -> list[dic
     suite's order), side by side: cell, seed, plant, road, both braking distances and their
     ratio, in a turn both lateral deviations. ValueError unless the two ran the same episodes
     (the same cell, seed, plant and road, in the same order)."""
-    if [_episode_key(r) + (r["road"],) for r in rows] != [
-        _episode_key(b) + (b["road"],) for b in bosch
-    ]:
+    if [episode_key(r) for r in rows] != [episode_key(b) for b in bosch]:
         raise ValueError("the learned policy's and Bosch's validation episodes differ")
     out = []
     for r, b in zip(rows, bosch, strict=True):
