@@ -38,6 +38,7 @@ POLICY_ENV_KEYS = (
     "residual_modulator",
     "radius_adaptation",
     "sensor_monitor",
+    "free_wheel_reference",
 )
 
 

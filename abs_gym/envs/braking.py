@@ -197,6 +197,11 @@ class AbsBrakingEnv(gym.Env):
       and the inner loops; ``info["sensors_rejected"]`` names the wheels at the episode's end.
       Healthy sensors are never rejected (the same episodes bit for bit; tested). The Bosch
       ABS (its own ECU) does not use it. docs/sensors.md, "Sensor monitor";
+    * ``free_wheel_reference``: the ECU's speed estimate (index 22) falls at up to 1.2 g towards
+      an unbraked wheel that is not spinning up (default False: at most 0.2 m/s^2, as towards
+      any wheel); without it the accelerometer integral runs away above the car when the car
+      slides (it misses ``U' = a_x + V r``) and the slip-target loop releases every brake. The
+      Bosch ABS does not use it. docs/sensors.md, "The env ECU's speed estimate in a slide";
     * ``faults``: faults of every episode (:class:`~abs_gym.params.sensors.FaultSpec`s or
       mappings: sensor dropout / stuck, inlet / outlet valve stuck, weak return pump; onsets
       after the brake application); docs/sensors.md;

@@ -46,6 +46,7 @@ class CoreConfig:
     reward_weights: Any = None
     radius_adaptation: bool = False
     sensor_monitor: bool = False
+    free_wheel_reference: bool = False
     # the episodes: what each one draws
     tyre_model: Any = "random"
     surface: Any = "random"
@@ -102,6 +103,7 @@ class CoreConfig:
             max_episode_time=self.max_episode_time, v_stop=self.v_stop,
             weights=reward_weights_of(self.reward_weights),
             radius_adaptation=self.radius_adaptation, sensor_monitor=self.sensor_monitor,
+            free_wheel_reference=self.free_wheel_reference,
         )  # fmt: skip
 
 

@@ -111,7 +111,9 @@ C_MON_DV = 37  # monitor: a reading falling by more than this in one ECU period 
 C_MON_NSAME = 38  # monitor: unchanged over this many ECU periods above C_MON_VMIN [m/s]: stuck
 C_MON_VMIN = 39
 C_YAW_TIME = 40  # the yaw term x C_YAW_TIME / the ideal stopping time (0: not scaled) [s]
-C_N = 41
+C_OBS_FREE = 41  # speed estimate: fastest fall towards a stable free wheel [m/s^2] (0: C_OBS_AMAX)
+C_OBS_FREE_ATOL = 42  # ... a free wheel is stable while it accelerates < ax + this [m/s^2]
+C_N = 43
 
 # action modes (C_MODE)
 M_VALVE = 0
@@ -372,6 +374,8 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
     vmax = 0.0
     vref = -1.0e9
     vfree = -1.0e9
+    vstable = -1.0e9
+    free_rate = cst[C_OBS_FREE]
     for w in range(4):
         s = e[E_FILT + w * LPD_N_STATE : E_FILT + (w + 1) * LPD_N_STATE]
         ws = _reading(x, e, cst, w)
@@ -381,6 +385,12 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
         vref = max(vref, vw)
         if x[O_PCAL + w] < cst[C_OBS_PFREE]:
             vfree = max(vfree, vw)
+            # free_wheel_reference: an unbraked wheel that is not spinning up (its filtered
+            # acceleration no more than the car's plus a tolerance) rolls at the car's speed
+            if free_rate > 0.0:
+                a_w = e[E_ALPHA + w] * e[E_WSCALE] * cst[C_R_NOM]
+                if a_w < x[O_AX] + cst[C_OBS_FREE_ATOL]:
+                    vstable = max(vstable, vw)
     v_prev = e[E_VEST]
     e[E_VEST] = min(max(vmax, v_prev - cst[C_VEST_DECEL] * dt), v_prev + cst[C_VEST_ACCEL] * dt)
     # accelerometer prediction, pulled up towards the fastest wheel (a braked wheel is never
@@ -392,6 +402,10 @@ def ecu_update(x, rs, pv, e, cst, cmd, dist_prev, terms):
     k = min(1.0, dt * cst[C_OBS_GAIN])
     if vref > v:
         v += min(k * (vref - v), dt * cst[C_OBS_AMAX])
+    elif vstable > -1.0e8:
+        # free_wheel_reference: a stable unbraked wheel is the car's speed, whatever the
+        # accelerometer integral says (it misses U' = a_x + V r when the car yaws and slides)
+        v += max(k * (vstable - v), -dt * free_rate)
     elif vfree > -1.0e8:
         # an unbraked wheel rolls at the car's speed: the estimate may also come down to it
         v += max(k * (vfree - v), -dt * cst[C_OBS_AMAX])

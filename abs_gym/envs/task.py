@@ -118,6 +118,13 @@ class EcuEstimator:
     mon_dv: float = 3.0
     mon_nsame: int = 25
     mon_vmin: float = 5.0
+    #: ``free_wheel_reference``: the estimate falls at up to ``obs_free_amax`` [m/s^2] (the
+    #: reference speed's own limit, 1.2 g) towards an unbraked wheel (caliper below
+    #: ``obs_pfree``) that is not spinning up: its filtered acceleration below the car's
+    #: measured one plus ``obs_free_atol`` [m/s^2] (a wheel spinning back up after a release
+    #: reaches 10-50 m/s^2; a rolling one follows the car within its filter's lag)
+    obs_free_amax: float = 1.2 * G
+    obs_free_atol: float = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,6 +155,7 @@ class TaskParams:
     r_nominal: float = 0.334  # [m] the ECU's calibrated rolling radius (BrakingCore.r_nominal)
     radius_adaptation: bool = False  # the ECU learns its rolling radius in the lead-in
     sensor_monitor: bool = False  # the ECU replaces an implausible wheel-speed signal
+    free_wheel_reference: bool = False  # the speed estimate follows a stable unbraked wheel down
     estimator: EcuEstimator = dataclasses.field(default_factory=EcuEstimator)
 
     def __post_init__(self) -> None:
@@ -178,6 +186,8 @@ class TaskParams:
             K.C_LAT_HUBER: w.lat_huber,
             K.C_YAW_SCALE: w.yaw_scale,
             K.C_YAW_TIME: w.yaw_time,
+            K.C_OBS_FREE: e.obs_free_amax if self.free_wheel_reference else 0.0,
+            K.C_OBS_FREE_ATOL: e.obs_free_atol,
             K.C_N_CH: self.channels,
             K.C_PRIV: 1.0 if self.privileged else 0.0,
             K.C_MODE: MODE_CODE[self.action_mode],
@@ -211,7 +221,7 @@ class TaskParams:
 
 
 def _check_choices(t: TaskParams) -> None:
-    for name in ("radius_adaptation", "sensor_monitor"):
+    for name in ("radius_adaptation", "sensor_monitor", "free_wheel_reference"):
         if not isinstance(getattr(t, name), bool):
             raise ConfigError(f"{name} must be True or False, got {getattr(t, name)!r}")
     if t.action_mode not in ACTION_MODES:

@@ -54,6 +54,7 @@ env:
     parallel: false         # 8 rows per plant: serial (prange pays from 64 rows)
     radius_adaptation: true # the ECU learns its rolling radius in the lead-in
     sensor_monitor: true    # the ECU replaces a lost or stuck wheel-speed signal
+    free_wheel_reference: true  # the ECU's speed estimate follows a stable unbraked wheel down
     road: [flat, flat, A, B]
     shaping: 1.0            # potential-based shaping weight
     shaping_gamma: 1.0      # F = Phi(s') - Phi(s): sums to `shaping` per stop (not gamma-invariant)
