@@ -113,7 +113,7 @@ def test_no_published_row_is_shorter_than_its_ceiling(stored):
     unless that controller leaves the lateral bound the ceiling was searched under (the
     benchmark's ``shorter_but_wider``; the learned groups' rows: ``beats_ceiling`` in the
     benchmark's own output). One such row: the shipped robust policy in the stretched string's
-    high-speed mu jump, 0.2 m shorter than the ceiling and 1.1 m off the straight line."""
+    high-speed mu jump, 0.9 m shorter than the ceiling and 1.6 m off the straight line."""
     from agents.benchmark.score import ceiling_lateral_bound
     from agents.benchmark.splits import split_cells
 

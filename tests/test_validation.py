@@ -21,6 +21,7 @@ from agents.validation import train_plants, validation_suite
 ROBUST_V1 = "configs/train/robust_v1.yaml"
 VALPLANTS = "configs/train/robust_valplants.yaml"
 ROBUST_V2 = "configs/train/robust_v2.yaml"
+ROBUST_V3 = "configs/train/robust_v3.yaml"
 ROBUST = "configs/train/robust.yaml"
 
 #: a small config: two plants (the default, a smaller tyre with tone rings), flat and A roads
@@ -130,11 +131,11 @@ def test_the_second_recipe_is_the_variant_kept_by_the_goals():
     assert dataclasses.replace(b, eval=ev) == a
 
 
-def test_the_robust_recipe_is_the_second_with_its_four_changes():
-    """configs/train/robust.yaml is robust_v2.yaml with the yaw term scaled by the stop's ideal
-    time (``yaw_time: 6``), the ``episode_goals`` criterion, PPO's learning rate decaying to 0
-    and a checkpoint at every evaluation, no more."""
-    a, b = load_train_config(ROBUST_V2), load_train_config(ROBUST)
+def test_the_third_recipe_is_the_second_with_its_four_changes():
+    """configs/train/robust_v3.yaml is robust_v2.yaml with the yaw term scaled by the stop's
+    ideal time (``yaw_time: 6``), the ``episode_goals`` criterion, PPO's learning rate decaying
+    to 0 and a checkpoint at every evaluation, no more."""
+    a, b = load_train_config(ROBUST_V2), load_train_config(ROBUST_V3)
     assert b.env.extra["reward_weights"] == {**a.env.extra["reward_weights"], "yaw_time": 6.0}
     assert (b.eval.criterion, b.checkpoint_freq) == ("episode_goals", b.eval.freq)
     assert b.hyperparams["learning_rate"] == "lin_3e-4"
@@ -144,6 +145,16 @@ def test_the_robust_recipe_is_the_second_with_its_four_changes():
     hp = {**b.hyperparams, "learning_rate": 3.0e-4}
     ev = dataclasses.replace(b.eval, criterion="goals")
     assert dataclasses.replace(b, env=env, eval=ev, hyperparams=hp, checkpoint_freq=50_000) == a
+
+
+def test_the_robust_recipe_is_the_third_with_the_free_wheel_reference():
+    """configs/train/robust.yaml is robust_v3.yaml with the ECU's ``free_wheel_reference``
+    (docs/sensors.md), no more."""
+    a, b = load_train_config(ROBUST_V3), load_train_config(ROBUST)
+    assert b.env.extra["free_wheel_reference"] is True
+    assert "free_wheel_reference" not in a.env.extra
+    extra = {k: v for k, v in b.env.extra.items() if k != "free_wheel_reference"}
+    assert dataclasses.replace(b, env=dataclasses.replace(b.env, extra=extra)) == a
 
 
 def test_lateral_goal_sets_the_validation_margin(tmp_path):

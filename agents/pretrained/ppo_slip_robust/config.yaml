@@ -1,7 +1,7 @@
 algo: ppo
 total_timesteps: 400000
 n_envs: 64
-seed: 0
+seed: 3
 normalize_obs: true
 normalize_reward: true
 checkpoint_freq: 25000
@@ -20,6 +20,7 @@ env:
     parallel: false
     radius_adaptation: true
     sensor_monitor: true
+    free_wheel_reference: true
     road:
     - flat
     - flat
