@@ -48,6 +48,6 @@ def test_a_config_and_kwargs_give_the_same_core():
 def test_the_fields_are_the_envs_arguments():
     """Every documented env argument is a field (the env's docstring names them)."""
     doc = inspect.getdoc(AbsBrakingEnv) or ""
-    assert len(FIELDS) == 38
+    assert len(FIELDS) == 39
     missing = [f for f in FIELDS if f"``{f}``" not in doc and f not in ("dt", "parallel")]
     assert not missing, f"fields not in AbsBrakingEnv's docstring: {missing}"
