@@ -1,8 +1,9 @@
 """Hashes of results that must not change by one bit: a check for changes of compiled code.
 
-Eight ``simulate()`` runs (straight dry stops with the Bosch ABS for the three tyre models, a wet
-stop without ABS, a snow turn, the R13-H split-mu test, a class B road with tone-ring sensors:
-every trace array and metric) and env rollouts (``abs_gym/AbsBraking-v3``, 4,000 steps of random
+Ten ``simulate()`` runs (straight dry stops with the Bosch ABS for the three tyre models, a wet
+stop without ABS, a snow turn, the R13-H split-mu test, a class B road with tone-ring sensors,
+wet stops of the modified string with the non-default sigma* closures "implicit" and "explicit",
+whose scalar paths the other runs do not reach: every trace array and metric) and env rollouts (``abs_gym/AbsBraking-v3``, 4,000 steps of random
 actions from seed 3, the plant mixture and the contact mass alone; 300 steps of an 8-row
 ``AbsBrakingVectorEnv``), each as a short SHA-256::
 
@@ -19,6 +20,7 @@ of ``abs_gym`` and ``configs`` of the revision to compare with, put first on ``P
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import sys
@@ -28,6 +30,7 @@ import numpy as np
 
 import abs_gym
 from abs_gym.params.road import RoadProfile
+from abs_gym.params.transient import default_transient
 
 
 def h_result(r):
@@ -72,6 +75,16 @@ def sim_hashes():
             seed=5,
         )
     )
+    for mode in ("implicit", "explicit"):
+        out[f"straight_wet_bosch_ms_sigma_{mode}"] = h_result(
+            abs_gym.simulate(
+                "straight",
+                "modified_string",
+                "wet",
+                controller="bosch",
+                transient=dataclasses.replace(default_transient(), sigma_star=mode),
+            )
+        )
     return out
 
 
