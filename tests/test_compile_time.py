@@ -440,3 +440,28 @@ def test_an_entry_not_reoptimised_gives_the_same_bits():
         jit.njit(reoptimize=False)(body)
     with pytest.raises(TypeError):
         jit.entry(reoptimize=False, parallel=True)(body)
+
+
+def test_compile_flags_fast_path_agrees_with_numba():
+    """numba's ``TargetConfig.values`` / ``__hash__`` / ``__eq__`` are replaced by cheaper ones
+    (the typing caches key on the flags): the same values, hash and equality as numba's own."""
+    from numba.core.compiler import Flags
+    from numba.core.targetconfig import TargetConfig
+
+    assert TargetConfig.__eq__ is jit._config_eq
+    a = Flags()
+    b = Flags()
+    b.nrt = True
+    b.fastmath = {"contract"}
+    c = Flags(b)
+    c.error_model = "python"  # the default, set: values equal to b's, set values not
+    d = Flags(b)
+    d.fastmath = False
+    for x in (a, b, c, d):
+        assert x.values() == jit._tc_values(x)
+        assert hash(x) == jit._tc_hash(x)
+        for y in (a, b, c, d):
+            assert (x == y) == jit._tc_eq(x, y)
+    assert b == c and b != d and a != b
+    assert {b: 1}[c] == 1
+

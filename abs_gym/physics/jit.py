@@ -49,7 +49,7 @@ from numba.core.codegen import JITCodeLibrary, JITCPUCodegen, remove_redundant_n
 from numba.core.compiler import CompilerBase, DefaultPassBuilder, Flags
 from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.registry import CPUDispatcher
-from numba.core.targetconfig import ConfigStack
+from numba.core.targetconfig import ConfigStack, TargetConfig
 from numba.core.typed_passes import AnnotateTypes
 from numba.extending import intrinsic
 
@@ -182,6 +182,70 @@ def _set_env_if_loaded(self, env_name, env):
 
 
 JITCPUCodegen.set_env = _set_env_if_loaded
+
+
+# ---- numba's compile flags as dictionary keys, cheaper (the same values, hashes and equality) ----
+# numba's typing caches each ``@overload`` implementation under a key that holds the compile
+# flags (``templates._OverloadFunctionTemplate._get_impl``), and ``TargetConfig.__hash__`` /
+# ``__eq__`` build the dict of all 22 options through their properties every time: ~270,000
+# such dicts in a cold env start, ~2 CPU s (docs/performance.md, "The cold start (eleventh
+# session)"). The same results, computed without the properties: the hash is that of the sorted
+# option names (numba's ``hash(tuple(sorted(self.values())))`` iterates the dict's keys), so
+# once per class; two configs of one class with the same set values are equal without building
+# either dict.
+_tc_values = TargetConfig.values
+_tc_hash = TargetConfig.__hash__
+_tc_eq = TargetConfig.__eq__
+
+
+def _config_values(self):
+    """``TargetConfig.values``: every option's value (set, else its default), in order."""
+    vals = self._values
+    return {k: vals.get(k, opt._default) for k, opt in self.options.items()}
+
+
+@functools.cache
+def _config_class_hash(cls) -> int:
+    return hash(tuple(sorted(cls.options)))
+
+
+def _config_hash(self):
+    """``TargetConfig.__hash__``: the hash of the sorted option names (numba's, once per class)."""
+    return _config_class_hash(type(self))
+
+
+def _config_eq(self, other):
+    """``TargetConfig.__eq__``: equal values; without the dicts when the set values are equal."""
+    if isinstance(other, TargetConfig):
+        if self is other or (type(self) is type(other) and self._values == other._values):
+            return True
+        return _config_values(self) == _config_values(other)
+    return NotImplemented
+
+
+def _config_fast_path_agrees() -> bool:
+    """Whether the three agree with numba's own on sample flags (else numba's are kept)."""
+    try:
+        a = Flags()
+        b = Flags()
+        b.nrt = True
+        b.fastmath = {"contract"}
+        c = Flags(b)
+        c.error_model = "python"  # numba's default, set: equal to ``b``, other set values
+        for x, y in ((a, b), (b, c), (a, a), (b, Flags(b))):
+            if _config_values(x) != _tc_values(x) or _config_hash(x) != _tc_hash(x):
+                return False
+            if _config_eq(x, y) != _tc_eq(x, y):
+                return False
+        return True
+    except Exception:
+        return False
+
+
+if _config_fast_path_agrees():
+    TargetConfig.values = _config_values
+    TargetConfig.__hash__ = _config_hash
+    TargetConfig.__eq__ = _config_eq
 
 
 class _LibraryPass(LoweringPass):
