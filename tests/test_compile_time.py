@@ -465,3 +465,11 @@ def test_compile_flags_fast_path_agrees_with_numba():
     assert b == c and b != d and a != b
     assert {b: 1}[c] == 1
 
+
+def test_string_step_helpers_have_one_specialisation():
+    """``string_step``'s ``kinematic`` and ``_solve_slip`` / ``_slip_residual``'s ``lateral``
+    are plain bools: one compile for every caller (the lanes pass constants), not one per value."""
+    from abs_gym.physics import transient as tr
+
+    for disp in (tr.string_step, tr._slip_residual, tr._solve_slip):
+        assert not disp.literal_args

@@ -336,11 +336,12 @@ def string_forces(kt, ta, du1, dv1, sk, sa, w, tau_d, f0x, f0y, m0z, p, ld):
     return fx, fy, mz, kt, at
 
 
-# literal_args (also _slip_residual, _solve_slip): the flag's value chooses the formula at
-# compile time, one specialisation per value, as when the stored references were computed (chosen
-# when these helpers inherited FMA contraction; with their fast-math now off, unverified whether
-# plain types would round otherwise)
-@njit(**FORMULA_INLINE, literal_args=True)
+# ``kinematic`` (and ``lateral`` of _slip_residual, _solve_slip) typed as a plain bool: one
+# specialisation for every caller, a branch where the lanes pass a constant (LLVM folds it after
+# inlining). They were literal (one specialisation per value) while these helpers inherited FMA
+# contraction; without fast-math flags the results are the same bit for bit either way
+# (scripts/bit_hashes.py; docs/performance.md, "The cold start (eleventh session)").
+@njit(**FORMULA_INLINE)
 def string_step(p, ld, u1, v1, auw, vsx, vsy, sk, sa, dt, kinematic, eps):
     """The exact exponential step of the stretched string (``kinematic`` False; sigma = sigma0)
     or of the modified string with sigma* at the kinematic slip (``kinematic`` True), for inputs
@@ -541,7 +542,7 @@ def _g_of_slip(s0, f, c, eps, x):
     return s0 * (abs(f) + c * eps) * x / (c * (abs(x) + eps))
 
 
-@njit(**FORMULA_INLINE, literal_args=True)
+@njit(**FORMULA_INLINE)
 def _slip_residual(x, target, s0, c, eps, other, lateral, p, ld):
     """(g(x) - target, F'(x)) with g = sigma*(x) x of eqs (17)/(20) or (14)/(19)."""
     if lateral:
@@ -551,7 +552,7 @@ def _slip_residual(x, target, s0, c, eps, other, lateral, p, ld):
     return _g_of_slip(s0, f, c, eps, x) - target, f
 
 
-@njit(cache=True, literal_args=True)
+@njit(cache=True)
 def _solve_slip(target, s0, c, eps, lim, other, lateral, guess, p, ld):
     """Transient slip x with sigma*(x) x = target (eq 20 with eq 17, or eq 19 with eq 14), the
     force F'(x) of the Magic Formula at x and the other direction's transient slip ``other``
