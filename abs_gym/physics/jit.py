@@ -21,14 +21,14 @@ A helper is typed on the plain types of its arguments: numba would compile a cal
 literal value of a constant argument (``f(x, 0)``, ``f(x, 1)`` and ``f(x, i)`` were three
 compiles of ``f``, 7 needless specialisations under the env's first step);
 ``njit(literal_args=True)`` keeps numba's literal specialisation for a helper whose flag
-chooses its formula (the string steps: the compiled code depends on the constant, and so does
-the rounding of the lanes' ``_strings4``, which contracts to FMA).
+chooses its formula where the code and so the rounding may depend on it (the lanes' ``_strings4``,
+which contracts to FMA: one specialisation per model).
 :func:`nonliteral` does the same for one argument of a call (also of an entry kernel).
-``entry(reoptimize=False)`` (the env kernel, ``run_one``): the kernel's linked module, whose
-code is nearly all its helpers' (each optimised by its own library already), gets numba's cheap
-module passes only, not the full -O3 pipeline once more (:class:`_NoReoptLibrary`); the same
-results bit for bit, the same run time, less LLVM time (the env kernel's -27 %, ``run_one``'s
--66 %; docs/performance.md, "The cold start (tenth session)").
+``entry(reoptimize=False)`` (the env kernel, ``run_one``, ``init_state``): the kernel's linked
+module, whose code is nearly all its helpers' (each optimised by its own library already), gets
+numba's cheap module passes only, not the full -O3 pipeline once more (:class:`_NoReoptLibrary`);
+the same results bit for bit, the same run time, less LLVM time (the env kernel's -27 %,
+``run_one``'s -66 %; docs/performance.md, "The cold start (tenth session)").
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 ``error_model``, ``parallel``...); ``cache`` may be turned off. A helper without ``fastmath``
 gets ``fastmath=False``, not numba's flags of its first caller (which made the step's last bits
@@ -191,8 +191,8 @@ JITCPUCodegen.set_env = _set_env_if_loaded
 # such dicts in a cold env start, ~2 CPU s (docs/performance.md, "The cold start (eleventh
 # session)"). The same results, computed without the properties: the hash is that of the sorted
 # option names (numba's ``hash(tuple(sorted(self.values())))`` iterates the dict's keys), so
-# once per class; two configs of one class with the same set values are equal without building
-# either dict.
+# once per class; two configs of one class are compared on the options set in either, without
+# building either dict.
 _tc_values = TargetConfig.values
 _tc_hash = TargetConfig.__hash__
 _tc_eq = TargetConfig.__eq__
@@ -215,9 +215,22 @@ def _config_hash(self):
 
 
 def _config_eq(self, other):
-    """``TargetConfig.__eq__``: equal values; without the dicts when the set values are equal."""
+    """``TargetConfig.__eq__``: equal values (set, else the default) of every option; for two
+    configs of one class only the options set in either are compared (the others are both at
+    their defaults), as a dict comparison does (identity, else ``==``)."""
     if isinstance(other, TargetConfig):
-        if self is other or (type(self) is type(other) and self._values == other._values):
+        if self is other:
+            return True
+        if type(self) is type(other):
+            a = self._values
+            b = other._values
+            opts = self.options
+            for k in a.keys() | b.keys():
+                d = opts[k]._default
+                x = a.get(k, d)
+                y = b.get(k, d)
+                if not (x is y or x == y):
+                    return False
             return True
         return _config_values(self) == _config_values(other)
     return NotImplemented
