@@ -6,8 +6,8 @@ waits for one long chain of compiles, more than half of it the vehicle step
 docs/performance.md, "The cold start"). When a core is free, the first env (or
 :class:`~abs_gym.sim.simulator.Simulator`) of a process whose cache has no step yet starts
 ``python -m abs_gym._background``, which compiles ``step_ws`` while this process compiles the
-rest (the surface's friction factors, the env's ECU and task helpers, ``init_state``, and first
-the parts of the step that the child reaches last: :data:`STEP_SHARE`). For an env's process
+rest (first the parts of the step that the child reaches last, :data:`STEP_SHARE`, then the
+env's ECU and task helpers, the surface's friction factors, ``init_state``). For an env's process
 the child compiles the env's serial kernel with the step under it (:data:`ENV_STEP`), whose
 machine code this process then loads; for a simulator's, the step alone. When this process
 reaches the step (or the env kernel) it waits for the child and loads it from the cache: a
@@ -68,8 +68,10 @@ STEP_SHARE = (
     ("abs_gym.physics.integrate", "sensors_output", "vvf"),
     ("abs_gym.physics.integrate", "health_check", "v"),
 )
-#: compiled by an env's process after its plant's parameter-time kernels, while the child
-#: compiles the step: the env kernel's helpers that are not under the step
+#: compiled by an env's process after :data:`STEP_SHARE` and before its plant's parameter-time
+#: kernels, while the child compiles the step: the env kernel's helpers that are not under the
+#: step (the child's env kernel reaches them after the step; compiled later here, the child
+#: compiled some of them too)
 FOREGROUND_ENV = (
     ("abs_gym.envs.kernel", "ecu_commands", "vvvvvv"),
     ("abs_gym.envs.kernel", "ecu_update", "vvvvvvfv"),

@@ -102,8 +102,11 @@ class BrakingCore:
         self.config = c = CoreConfig.of(config, **kwargs)
         task = c.task()  # the task's constants first: a bad option fails before the plant
         # a cold start: the vehicle step in a second process, the env's helpers here meanwhile
+        # (before the plant's parameter-time kernels, so that they are in the cache when the
+        # child's env kernel reaches them after the step)
         _background.start(env=True)
         _background.compile_share()
+        _background.compile_here()
         self.n = int(n_envs)
         self.parallel = (self.n >= PARALLEL_MIN_ROWS) if c.parallel is None else bool(c.parallel)
         self.sensor: SensorParams = resolve_sensor(c.sensor)
@@ -122,7 +125,6 @@ class BrakingCore:
             controller=BoschAbs(bosch_p), friction_scaling=c.friction_scaling, sensor=self.sensor,
             **({} if c.dt is None else {"dt": c.dt}),
         )  # fmt: skip
-        _background.compile_here()  # (a cold start) the helpers this process compiles
         #: [m] the ECU's calibrated rolling radius (:func:`ecu_radius`); the default Bosch ABS
         #: (``abs_params`` None: the residual mode's) uses the same; a given one its own
         self.r_nominal = ecu_radius(self.sensor, self.batch.sim.tyre, self.batch.sim.vehicle)
