@@ -788,7 +788,9 @@ def step_ws(x, plant, cmd_ext, p_master, hand_wheel, dt, record, ws):
     return bad
 
 
-@entry(cache=True)
+# reoptimize=False: its helpers' code, optimised by their own libraries, not once more (a
+# kernel run once per reset; the same bits, 0.2 CPU s less of the cold start)
+@entry(cache=True, reoptimize=False)
 def init_state(x, rs, pv, p, q, qa, qs, v0):
     """Rest/cruise initial state at the static design position: body at speed ``v0`` [m/s]
     straight ahead, wheels free rolling (Omega = v0/r_e at the static load), tyres in their
