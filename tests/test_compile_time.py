@@ -467,9 +467,36 @@ def test_compile_flags_fast_path_agrees_with_numba():
 
 
 def test_string_step_helpers_have_one_specialisation():
-    """``string_step``'s ``kinematic`` and ``_solve_slip`` / ``_slip_residual``'s ``lateral``
-    are plain bools: one compile for every caller (the lanes pass constants), not one per value."""
+    """``string_step``'s ``kinematic``, ``_solve_slip`` / ``_slip_residual``'s ``lateral`` and the
+    lanes' ``_strings4``'s ``modified`` are plain bools: one compile for every caller (the lanes
+    pass constants), not one per value."""
     from abs_gym.physics import transient as tr
+    from abs_gym.physics import tyre_lanes
 
-    for disp in (tr.string_step, tr._slip_residual, tr._solve_slip):
+    for disp in (tr.string_step, tr._slip_residual, tr._solve_slip, tyre_lanes._strings4):
         assert not disp.literal_args
+
+
+def test_ir_variables_listed_as_numba_lists_them():
+    """``ir.Inst._rec_list_vars`` replaced by a flat walk (``jit._rec_list_vars``): the same
+    variables in the same order as numba's recursive helper, on the IR of the vehicle step."""
+    import numba
+
+    from abs_gym.physics import integrate
+
+    assert numba.core.ir.Inst._rec_list_vars is jit._rec_list_vars
+    fir = numba.core.compiler.run_frontend(integrate.step_ws.py_func)
+    n = 0
+    for block in fir.blocks.values():
+        for st in block.body:
+            ours = [id(v) for v in st.list_vars()]
+            # numba's helper, with numba's own recursion (not ours) at every level
+            saved = numba.core.ir.Inst._rec_list_vars
+            numba.core.ir.Inst._rec_list_vars = jit._ir_rec_list_vars
+            try:
+                theirs = [id(v) for v in st.list_vars()]
+            finally:
+                numba.core.ir.Inst._rec_list_vars = saved
+            assert ours == theirs
+            n += len(ours)
+    assert n > 1000

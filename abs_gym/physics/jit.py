@@ -20,9 +20,9 @@ Two decorators, neither with a C callback (``cfunc``) wrapper, which nothing her
 A helper is typed on the plain types of its arguments: numba would compile a callee once per
 literal value of a constant argument (``f(x, 0)``, ``f(x, 1)`` and ``f(x, i)`` were three
 compiles of ``f``, 7 needless specialisations under the env's first step);
-``njit(literal_args=True)`` keeps numba's literal specialisation for a helper whose flag
-chooses its formula where the code and so the rounding may depend on it (the lanes' ``_strings4``,
-which contracts to FMA: one specialisation per model).
+``njit(literal_args=True)`` keeps numba's literal specialisation for a helper that needs it
+(none of the package's now: the string steps' flags were literal while the helpers inherited
+FMA contraction; with it pinned off, plain bools give the same bits and one compile each).
 :func:`nonliteral` does the same for one argument of a call (also of an entry kernel).
 ``entry(reoptimize=False)`` (the env kernel, ``run_one``, ``init_state``): the kernel's linked
 module, whose code is nearly all its helpers' (each optimised by its own library already), gets
@@ -44,6 +44,7 @@ from pathlib import Path
 import llvmlite.binding as ll
 import numba
 from numba import types
+from numba.core import ir as numba_ir
 from numba.core.caching import FunctionCache
 from numba.core.codegen import JITCodeLibrary, JITCPUCodegen, remove_redundant_nrt_refct
 from numba.core.compiler import CompilerBase, DefaultPassBuilder, Flags
@@ -259,6 +260,59 @@ if _config_fast_path_agrees():
     TargetConfig.values = _config_values
     TargetConfig.__hash__ = _config_hash
     TargetConfig.__eq__ = _config_eq
+
+
+# ---- numba's variables of an IR statement, listed without the recursion's lists ----
+# ``ir.Inst._rec_list_vars`` (``list_vars`` of every statement, which numba's analyses call
+# over and over: ~2.5 million calls in a cold env start) walks the statement's attributes
+# recursively with four ``isinstance`` checks per value and a new list per level. The same
+# variables in the same order, with one check per type (cached) and one list.
+_ir_rec_list_vars = numba_ir.Inst._rec_list_vars
+#: per type: 0 nothing, 1 a variable, 2 an instruction (its own ``list_vars``), 3 a list or
+#: tuple, 4 a dict (its values), in the order numba's helper tests them
+_ir_kinds: dict[type, int] = {}
+
+
+def _ir_kind(t: type) -> int:
+    if issubclass(t, numba_ir.Var):
+        k = 1
+    elif issubclass(t, numba_ir.Inst):
+        k = 2
+    elif issubclass(t, (list, tuple)):
+        k = 3
+    elif issubclass(t, dict):
+        k = 4
+    else:
+        k = 0
+    _ir_kinds[t] = k
+    return k
+
+
+def _collect_vars(val, out: list) -> None:
+    t = type(val)
+    k = _ir_kinds.get(t)
+    if k is None:
+        k = _ir_kind(t)
+    if k == 1:
+        out.append(val)
+    elif k == 2:
+        out.extend(val.list_vars())
+    elif k == 3:
+        for v in val:
+            _collect_vars(v, out)
+    elif k == 4:
+        for v in val.values():
+            _collect_vars(v, out)
+
+
+def _rec_list_vars(self, val):
+    """``ir.Inst._rec_list_vars``: the variables in ``val`` (recursively), in numba's order."""
+    out = []
+    _collect_vars(val, out)
+    return out
+
+
+numba_ir.Inst._rec_list_vars = _rec_list_vars
 
 
 class _LibraryPass(LoweringPass):

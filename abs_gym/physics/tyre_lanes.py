@@ -77,8 +77,10 @@ W_P = 128  # a copy of the packed tyre p (work_array), after the lane blocks; th
 W_N = W_P + L.N_PACKED
 
 
-# literal_args: compiled once per model (``modified`` a constant), as the lanes always were
-@njit(**LANE_INLINE, literal_args=True)
+# ``modified`` a plain bool: one compile for both string models (ss_step4 and ms_step4 pass a
+# constant, which LLVM folds once they inline it); the same bits as the literal specialisation
+# per model it was (scripts/bit_hashes.py)
+@njit(**LANE_INLINE)
 def _strings4(ws, p, dt, modified, eps):
     """Stretched string (``modified`` False) or modified string with sigma* at the kinematic
     slip: ``transient.string_step`` and ``string_forces`` for the four lanes (w = 0)."""
