@@ -419,3 +419,35 @@ def test_mf_forces_speed_report(sample, record_property):
     record_property("mf_forces_ns", ns)
     print(f"mf_forces: {ns:.0f} ns per call")
     assert ns < 20_000
+
+
+@pytest.mark.parametrize("which", ["sample", "mf61_pressure", "unlimited"])
+def test_stiffness_entries_on_the_block_equal_the_array_form(request, which):
+    """``mf_slip_stiffness`` / ``mf_cornering_stiffness`` read the tyre as the step's
+    ``PackedBlock`` (one specialisation of their helpers with the step's, compile time): the same
+    bits as the former array form, compiled here."""
+    from abs_gym.physics import jit
+    from abs_gym.physics.fastmath import exp_f
+
+    @jit.entry(cache=False)
+    def kxk_array(p, fz):
+        if not fz > 0.0:
+            return 0.0
+        fz, scale = mf._limit_load(p, fz)
+        dfz = (fz - p[L.I_FZ0P]) / p[L.I_FZ0P]
+        return mf._kxk_e(p, fz, dfz, exp_f(p[L.I_PKX3] * dfz), mf._mf61(p)) * scale
+
+    @jit.entry(cache=False)
+    def kya_array(p, fz, gamma):
+        if not fz > 0.0:
+            return 0.0
+        fz, scale = mf._limit_load(p, fz)
+        gamma = mf._clip(gamma, p[L.I_CAMMIN], p[L.I_CAMMAX])
+        return mf._kya(p, fz, gamma, mf._mf61(p)) * scale
+
+    p = request.getfixturevalue(which).pack()
+    for fz in (-10.0, 0.0, 1.0, 90.0, 1000.0, 3456.7, 4850.0, 9000.0, 20000.0):
+        assert mf.mf_slip_stiffness(p, fz).hex() == kxk_array(p, fz).hex()
+        for gamma in (-0.2, 0.0, 0.05):
+            want = kya_array(p, fz, gamma)
+            assert mf.mf_cornering_stiffness(p, fz, gamma).hex() == want.hex()

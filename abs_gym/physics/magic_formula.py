@@ -497,9 +497,10 @@ def mf_slip_stiffness(p, fz):
     """
     if not fz > 0.0:
         return 0.0
-    fz, scale = _limit_load(p, fz)
-    dfz = (fz - p[L.I_FZ0P]) / p[L.I_FZ0P]
-    return _kxk_e(p, fz, dfz, exp_f(p[L.I_PKX3] * dfz), _mf61(p)) * scale
+    pb = as_block(p)  # the helpers' specialisations of the step's Magic Formula (compile time)
+    fz, scale = _limit_load(pb, fz)
+    dfz = (fz - pb[L.I_FZ0P]) / pb[L.I_FZ0P]
+    return _kxk_e(pb, fz, dfz, exp_f(pb[L.I_PKX3] * dfz), _mf61(pb)) * scale
 
 
 @entry(cache=True)
@@ -511,9 +512,10 @@ def mf_cornering_stiffness(p, fz, gamma):
     """
     if not fz > 0.0:
         return 0.0
-    fz, scale = _limit_load(p, fz)
-    gamma = _clip(gamma, p[L.I_CAMMIN], p[L.I_CAMMAX])
-    return _kya(p, fz, gamma, _mf61(p)) * scale
+    pb = as_block(p)  # as mf_slip_stiffness
+    fz, scale = _limit_load(pb, fz)
+    gamma = _clip(gamma, pb[L.I_CAMMIN], pb[L.I_CAMMAX])
+    return _kya(pb, fz, gamma, _mf61(pb)) * scale
 
 
 @njit(**FORMULA_INLINE)
