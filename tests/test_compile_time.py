@@ -500,3 +500,20 @@ def test_ir_variables_listed_as_numba_lists_them():
             assert ours == theirs
             n += len(ours)
     assert n > 1000
+
+
+def test_cache_entries_hold_no_type_annotation():
+    """A cache entry holds a short note in place of numba's type annotation (its rendering was
+    ~0.3 CPU s of a cold start); the other parts are numba's reduction."""
+
+    @jit.entry(cache=False)
+    def f(x):
+        return x[0] * 2.0
+
+    assert f(np.ones(1)) == 2.0
+    (cres,) = f.overloads.values()
+    impl = jit._PackageCacheImpl(f.py_func)
+    payload = impl.reduce(cres)
+    assert payload[6] == jit.TYPES_NOT_CACHED
+    assert payload[3] == cres.signature
+    assert jit._PackageCache._impl_class is jit._PackageCacheImpl

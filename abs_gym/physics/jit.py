@@ -45,7 +45,7 @@ import llvmlite.binding as ll
 import numba
 from numba import types
 from numba.core import ir as numba_ir
-from numba.core.caching import FunctionCache
+from numba.core.caching import CompileResultCacheImpl, FunctionCache
 from numba.core.codegen import JITCodeLibrary, JITCPUCodegen, remove_redundant_nrt_refct
 from numba.core.compiler import CompilerBase, DefaultPassBuilder, Flags
 from numba.core.compiler_machinery import LoweringPass, register_pass
@@ -81,10 +81,26 @@ def package_hash() -> str:
     return source_hash(_PACKAGE)
 
 
+#: what a cache entry holds for numba's type annotation (``inspect_types()`` of a loaded kernel)
+TYPES_NOT_CACHED = "(types not cached: inspect_types() of a kernel compiled in this process)"
+
+
+class _PackageCacheImpl(CompileResultCacheImpl):
+    """numba's reduction of a compile result for the disk cache, without the type annotation:
+    numba stores ``str(cres.type_annotation)``, every IR statement with its types (only
+    ``inspect_types()`` of a kernel loaded from the cache prints it), and rendering it took
+    ~0.3 CPU s of a cold start. The code, its environment and signature are numba's own."""
+
+    def reduce(self, cres):
+        return cres._replace(type_annotation=TYPES_NOT_CACHED)._reduce()
+
+
 class _PackageCache(FunctionCache):
     """numba's per-function disk cache with :func:`package_hash` in the index key: an entry
     compiled from other sources of any package module (a callee's, a constant's) is not
-    loaded."""
+    loaded; the entry without the type annotation (:class:`_PackageCacheImpl`)."""
+
+    _impl_class = _PackageCacheImpl
 
     def _index_key(self, sig, codegen):
         return super()._index_key(sig, codegen) + (package_hash(),)
