@@ -69,11 +69,13 @@ STEP_SHARE = (
     ("abs_gym.physics.integrate", "health_check", "v"),
 )
 #: compiled by an env's process after :data:`STEP_SHARE` and before its plant's parameter-time
-#: kernels, while the child compiles the step: the env kernel's helpers that are not under the
-#: step (the child's env kernel reaches them after the step; compiled later here, the child
-#: compiled some of them too)
+#: kernels, while the child compiles the step: env kernel helpers that are not under the step
+#: (the child's env kernel reaches them after the step; compiled later here, the child compiled
+#: some of them too). The ECU's ``ecu_commands`` (~0.4 CPU s) is left to the child: with the
+#: step's compile work cut (docs/performance.md, "The cold start (eleventh session)") this
+#: process had 1-3 CPU s more to do than the child; both ECU helpers in the child made it ~1 s
+#: the larger half
 FOREGROUND_ENV = (
-    ("abs_gym.envs.kernel", "ecu_commands", "vvvvvv"),
     ("abs_gym.envs.kernel", "ecu_update", "vvvvvvfv"),
     ("abs_gym.envs.kernel", "_observe_row", "vvvvv"),
     ("abs_gym.envs.kernel", "potential", "vvv"),
