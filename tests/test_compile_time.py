@@ -151,7 +151,10 @@ def test_startup_table_and_totals():
 
 
 @pytest.mark.slow
-def test_startup_benchmark_runs_cold_and_warm():
+def test_startup_benchmark_runs_cold_and_warm(monkeypatch):
+    # one process: with a free core the step compiles in the background child, which the
+    # benchmark's compile list (the foreground's) does not show
+    monkeypatch.setenv("ABS_GYM_BACKGROUND_COMPILE", "0")
     out = su.startup()
     assert set(out) == {"cold", "warm"}
     for kind in ("cold", "warm"):
