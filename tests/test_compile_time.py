@@ -487,6 +487,8 @@ def test_ir_variables_listed_as_numba_lists_them():
 
     from abs_gym.physics import integrate
 
+    # replaced for the installed numba (whose helper reads the expected names)
+    assert jit.REC_LIST_VARS_REPLACED
     assert numba.core.ir.Inst._rec_list_vars is jit._rec_list_vars
     fir = numba.core.compiler.run_frontend(integrate.step_ws.py_func)
     n = 0

@@ -328,7 +328,16 @@ def _rec_list_vars(self, val):
     return out
 
 
-numba_ir.Inst._rec_list_vars = _rec_list_vars
+#: the names numba's own helper uses (numba 0.59-0.68): the walk replaces it only while its code
+#: reads the same names, i.e. tests the same four kinds (a numba that changed the helper keeps
+#: its own)
+_REC_LIST_VARS_NAMES = frozenset(
+    ("isinstance", "Var", "Inst", "list_vars", "list", "tuple", "extend", "_rec_list_vars",
+     "dict", "values")
+)  # fmt: skip
+REC_LIST_VARS_REPLACED = frozenset(_ir_rec_list_vars.__code__.co_names) == _REC_LIST_VARS_NAMES
+if REC_LIST_VARS_REPLACED:
+    numba_ir.Inst._rec_list_vars = _rec_list_vars
 
 
 class _LibraryPass(LoweringPass):
