@@ -151,7 +151,10 @@ def test_startup_table_and_totals():
 
 
 @pytest.mark.slow
-def test_startup_benchmark_runs_cold_and_warm():
+def test_startup_benchmark_runs_cold_and_warm(monkeypatch):
+    # one process: with a free core the step compiles in the background child, which the
+    # benchmark's compile list (the foreground's) does not show
+    monkeypatch.setenv("ABS_GYM_BACKGROUND_COMPILE", "0")
     out = su.startup()
     assert set(out) == {"cold", "warm"}
     for kind in ("cold", "warm"):
@@ -440,3 +443,82 @@ def test_an_entry_not_reoptimised_gives_the_same_bits():
         jit.njit(reoptimize=False)(body)
     with pytest.raises(TypeError):
         jit.entry(reoptimize=False, parallel=True)(body)
+
+
+def test_compile_flags_fast_path_agrees_with_numba():
+    """numba's ``TargetConfig.values`` / ``__hash__`` / ``__eq__`` are replaced by cheaper ones
+    (the typing caches key on the flags): the same values, hash and equality as numba's own."""
+    from numba.core.compiler import Flags
+    from numba.core.targetconfig import TargetConfig
+
+    assert TargetConfig.__eq__ is jit._config_eq
+    a = Flags()
+    b = Flags()
+    b.nrt = True
+    b.fastmath = {"contract"}
+    c = Flags(b)
+    c.error_model = "python"  # the default, set: values equal to b's, set values not
+    d = Flags(b)
+    d.fastmath = False
+    for x in (a, b, c, d):
+        assert x.values() == jit._tc_values(x)
+        assert hash(x) == jit._tc_hash(x)
+        for y in (a, b, c, d):
+            assert (x == y) == jit._tc_eq(x, y)
+    assert b == c and b != d and a != b
+    assert {b: 1}[c] == 1
+
+
+def test_string_step_helpers_have_one_specialisation():
+    """``string_step``'s ``kinematic``, ``_solve_slip`` / ``_slip_residual``'s ``lateral`` and the
+    lanes' ``_strings4``'s ``modified`` are plain bools: one compile for every caller (the lanes
+    pass constants), not one per value."""
+    from abs_gym.physics import transient as tr
+    from abs_gym.physics import tyre_lanes
+
+    for disp in (tr.string_step, tr._slip_residual, tr._solve_slip, tyre_lanes._strings4):
+        assert not disp.literal_args
+
+
+def test_ir_variables_listed_as_numba_lists_them():
+    """``ir.Inst._rec_list_vars`` replaced by a flat walk (``jit._rec_list_vars``): the same
+    variables in the same order as numba's recursive helper, on the IR of the vehicle step."""
+    import numba
+
+    from abs_gym.physics import integrate
+
+    # replaced for the installed numba (whose helper reads the expected names)
+    assert jit.REC_LIST_VARS_REPLACED
+    assert numba.core.ir.Inst._rec_list_vars is jit._rec_list_vars
+    fir = numba.core.compiler.run_frontend(integrate.step_ws.py_func)
+    n = 0
+    for block in fir.blocks.values():
+        for st in block.body:
+            ours = [id(v) for v in st.list_vars()]
+            # numba's helper, with numba's own recursion (not ours) at every level
+            saved = numba.core.ir.Inst._rec_list_vars
+            numba.core.ir.Inst._rec_list_vars = jit._ir_rec_list_vars
+            try:
+                theirs = [id(v) for v in st.list_vars()]
+            finally:
+                numba.core.ir.Inst._rec_list_vars = saved
+            assert ours == theirs
+            n += len(ours)
+    assert n > 1000
+
+
+def test_cache_entries_hold_no_type_annotation():
+    """A cache entry holds a short note in place of numba's type annotation (its rendering was
+    ~0.3 CPU s of a cold start); the other parts are numba's reduction."""
+
+    @jit.entry(cache=False)
+    def f(x):
+        return x[0] * 2.0
+
+    assert f(np.ones(1)) == 2.0
+    (cres,) = f.overloads.values()
+    impl = jit._PackageCacheImpl(f.py_func)
+    payload = impl.reduce(cres)
+    assert payload[6] == jit.TYPES_NOT_CACHED
+    assert payload[3] == cres.signature
+    assert jit._PackageCache._impl_class is jit._PackageCacheImpl

@@ -20,15 +20,15 @@ Two decorators, neither with a C callback (``cfunc``) wrapper, which nothing her
 A helper is typed on the plain types of its arguments: numba would compile a callee once per
 literal value of a constant argument (``f(x, 0)``, ``f(x, 1)`` and ``f(x, i)`` were three
 compiles of ``f``, 7 needless specialisations under the env's first step);
-``njit(literal_args=True)`` keeps numba's literal specialisation for a helper whose flag
-chooses its formula (the string steps: the compiled code depends on the constant, and so does
-the rounding of the lanes' ``_strings4``, which contracts to FMA).
+``njit(literal_args=True)`` keeps numba's literal specialisation for a helper that needs it
+(none of the package's now: the string steps' flags were literal while the helpers inherited
+FMA contraction; with it pinned off, plain bools give the same bits and one compile each).
 :func:`nonliteral` does the same for one argument of a call (also of an entry kernel).
-``entry(reoptimize=False)`` (the env kernel, ``run_one``): the kernel's linked module, whose
-code is nearly all its helpers' (each optimised by its own library already), gets numba's cheap
-module passes only, not the full -O3 pipeline once more (:class:`_NoReoptLibrary`); the same
-results bit for bit, the same run time, less LLVM time (the env kernel's -27 %, ``run_one``'s
--66 %; docs/performance.md, "The cold start (tenth session)").
+``entry(reoptimize=False)`` (the env kernel, ``run_one``, ``init_state``): the kernel's linked
+module, whose code is nearly all its helpers' (each optimised by its own library already), gets
+numba's cheap module passes only, not the full -O3 pipeline once more (:class:`_NoReoptLibrary`);
+the same results bit for bit, the same run time, less LLVM time (the env kernel's -27 %,
+``run_one``'s -66 %; docs/performance.md, "The cold start (tenth session)").
 The numba options keep their meaning (``inline``, ``forceinline``, ``fastmath``,
 ``error_model``, ``parallel``...); ``cache`` may be turned off. A helper without ``fastmath``
 gets ``fastmath=False``, not numba's flags of its first caller (which made the step's last bits
@@ -44,12 +44,13 @@ from pathlib import Path
 import llvmlite.binding as ll
 import numba
 from numba import types
-from numba.core.caching import FunctionCache
+from numba.core import ir as numba_ir
+from numba.core.caching import CompileResultCacheImpl, FunctionCache
 from numba.core.codegen import JITCodeLibrary, JITCPUCodegen, remove_redundant_nrt_refct
 from numba.core.compiler import CompilerBase, DefaultPassBuilder, Flags
 from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.registry import CPUDispatcher
-from numba.core.targetconfig import ConfigStack
+from numba.core.targetconfig import ConfigStack, TargetConfig
 from numba.core.typed_passes import AnnotateTypes
 from numba.extending import intrinsic
 
@@ -80,10 +81,26 @@ def package_hash() -> str:
     return source_hash(_PACKAGE)
 
 
+#: what a cache entry holds for numba's type annotation (``inspect_types()`` of a loaded kernel)
+TYPES_NOT_CACHED = "(types not cached: inspect_types() of a kernel compiled in this process)"
+
+
+class _PackageCacheImpl(CompileResultCacheImpl):
+    """numba's reduction of a compile result for the disk cache, without the type annotation:
+    numba stores ``str(cres.type_annotation)``, every IR statement with its types (only
+    ``inspect_types()`` of a kernel loaded from the cache prints it), and rendering it took
+    ~0.3 CPU s of a cold start. The code, its environment and signature are numba's own."""
+
+    def reduce(self, cres):
+        return cres._replace(type_annotation=TYPES_NOT_CACHED)._reduce()
+
+
 class _PackageCache(FunctionCache):
     """numba's per-function disk cache with :func:`package_hash` in the index key: an entry
     compiled from other sources of any package module (a callee's, a constant's) is not
-    loaded."""
+    loaded; the entry without the type annotation (:class:`_PackageCacheImpl`)."""
+
+    _impl_class = _PackageCacheImpl
 
     def _index_key(self, sig, codegen):
         return super()._index_key(sig, codegen) + (package_hash(),)
@@ -182,6 +199,145 @@ def _set_env_if_loaded(self, env_name, env):
 
 
 JITCPUCodegen.set_env = _set_env_if_loaded
+
+
+# ---- numba's compile flags as dictionary keys, cheaper (the same values, hashes and equality) ----
+# numba's typing caches each ``@overload`` implementation under a key that holds the compile
+# flags (``templates._OverloadFunctionTemplate._get_impl``), and ``TargetConfig.__hash__`` /
+# ``__eq__`` build the dict of all 22 options through their properties every time: ~270,000
+# such dicts in a cold env start, ~2 CPU s (docs/performance.md, "The cold start (eleventh
+# session)"). The same results, computed without the properties: the hash is that of the sorted
+# option names (numba's ``hash(tuple(sorted(self.values())))`` iterates the dict's keys), so
+# once per class; two configs of one class are compared on the options set in either, without
+# building either dict.
+_tc_values = TargetConfig.values
+_tc_hash = TargetConfig.__hash__
+_tc_eq = TargetConfig.__eq__
+
+
+def _config_values(self):
+    """``TargetConfig.values``: every option's value (set, else its default), in order."""
+    vals = self._values
+    return {k: vals.get(k, opt._default) for k, opt in self.options.items()}
+
+
+@functools.cache
+def _config_class_hash(cls) -> int:
+    return hash(tuple(sorted(cls.options)))
+
+
+def _config_hash(self):
+    """``TargetConfig.__hash__``: the hash of the sorted option names (numba's, once per class)."""
+    return _config_class_hash(type(self))
+
+
+def _config_eq(self, other):
+    """``TargetConfig.__eq__``: equal values (set, else the default) of every option; for two
+    configs of one class only the options set in either are compared (the others are both at
+    their defaults), as a dict comparison does (identity, else ``==``)."""
+    if isinstance(other, TargetConfig):
+        if self is other:
+            return True
+        if type(self) is type(other):
+            a = self._values
+            b = other._values
+            opts = self.options
+            for k in a.keys() | b.keys():
+                d = opts[k]._default
+                x = a.get(k, d)
+                y = b.get(k, d)
+                if not (x is y or x == y):
+                    return False
+            return True
+        return _config_values(self) == _config_values(other)
+    return NotImplemented
+
+
+def _config_fast_path_agrees() -> bool:
+    """Whether the three agree with numba's own on sample flags (else numba's are kept)."""
+    try:
+        a = Flags()
+        b = Flags()
+        b.nrt = True
+        b.fastmath = {"contract"}
+        c = Flags(b)
+        c.error_model = "python"  # numba's default, set: equal to ``b``, other set values
+        for x, y in ((a, b), (b, c), (a, a), (b, Flags(b))):
+            if _config_values(x) != _tc_values(x) or _config_hash(x) != _tc_hash(x):
+                return False
+            if _config_eq(x, y) != _tc_eq(x, y):
+                return False
+        return True
+    except Exception:
+        return False
+
+
+if _config_fast_path_agrees():
+    TargetConfig.values = _config_values
+    TargetConfig.__hash__ = _config_hash
+    TargetConfig.__eq__ = _config_eq
+
+
+# ---- numba's variables of an IR statement, listed without the recursion's lists ----
+# ``ir.Inst._rec_list_vars`` (``list_vars`` of every statement, which numba's analyses call
+# over and over: ~2.5 million calls in a cold env start) walks the statement's attributes
+# recursively with four ``isinstance`` checks per value and a new list per level. The same
+# variables in the same order, with one check per type (cached) and one list.
+_ir_rec_list_vars = numba_ir.Inst._rec_list_vars
+#: per type: 0 nothing, 1 a variable, 2 an instruction (its own ``list_vars``), 3 a list or
+#: tuple, 4 a dict (its values), in the order numba's helper tests them
+_ir_kinds: dict[type, int] = {}
+
+
+def _ir_kind(t: type) -> int:
+    if issubclass(t, numba_ir.Var):
+        k = 1
+    elif issubclass(t, numba_ir.Inst):
+        k = 2
+    elif issubclass(t, (list, tuple)):
+        k = 3
+    elif issubclass(t, dict):
+        k = 4
+    else:
+        k = 0
+    _ir_kinds[t] = k
+    return k
+
+
+def _collect_vars(val, out: list) -> None:
+    t = type(val)
+    k = _ir_kinds.get(t)
+    if k is None:
+        k = _ir_kind(t)
+    if k == 1:
+        out.append(val)
+    elif k == 2:
+        out.extend(val.list_vars())
+    elif k == 3:
+        for v in val:
+            _collect_vars(v, out)
+    elif k == 4:
+        for v in val.values():
+            _collect_vars(v, out)
+
+
+def _rec_list_vars(self, val):
+    """``ir.Inst._rec_list_vars``: the variables in ``val`` (recursively), in numba's order."""
+    out = []
+    _collect_vars(val, out)
+    return out
+
+
+#: the names numba's own helper uses (numba 0.59-0.68): the walk replaces it only while its code
+#: reads the same names, i.e. tests the same four kinds (a numba that changed the helper keeps
+#: its own)
+_REC_LIST_VARS_NAMES = frozenset(
+    ("isinstance", "Var", "Inst", "list_vars", "list", "tuple", "extend", "_rec_list_vars",
+     "dict", "values")
+)  # fmt: skip
+REC_LIST_VARS_REPLACED = frozenset(_ir_rec_list_vars.__code__.co_names) == _REC_LIST_VARS_NAMES
+if REC_LIST_VARS_REPLACED:
+    numba_ir.Inst._rec_list_vars = _rec_list_vars
 
 
 class _LibraryPass(LoweringPass):
