@@ -17,9 +17,9 @@ from numba.core import event
 #: what the line says about the duration: the cold start of ``python -m abs_gym.bench startup``
 #: on the reference 2-core machine (docs/performance.md, "The cold start"): in one process
 #: ~30 s idle, longer with other jobs on the machine; with the vehicle step compiled in a
-#: second process on the free core (:mod:`abs_gym._background`) ~15-20 s
+#: second process on the free core (:mod:`abs_gym._background`) ~12-15 s
 EXPECTED = "about half a minute, longer when the machine is busy"
-EXPECTED_SPLIT = "about 15-20 s, in two processes"
+EXPECTED_SPLIT = "about 12-15 s, in two processes"
 
 _state = {"split": False}
 
