@@ -224,15 +224,25 @@ def _lock_owner(lock: Path) -> int | None:
     return pid if pid > 0 and _alive(pid) else None
 
 
+#: the folder this process's ``abs_gym`` is imported from
+_ROOT = str(Path(__file__).resolve().parents[1])
+#: the child's command: this process's package first on ``sys.path``, ahead of the working
+#: directory, which ``python -m`` would put first (a run from another checkout's folder then
+#: compiled that checkout's code, which this process cannot load, and it waited for nothing)
+_CHILD_PATH = "import sys; sys.path.insert(0, sys.argv[1]); del sys.argv[1]; "
+_CHILD_CODE = (
+    _CHILD_PATH + "from abs_gym._background import _child; sys.exit(_child(*sys.argv[1:3]))"
+)
+
+
 def _child_env() -> dict:
     from numba.core import config
 
     env = dict(os.environ, **{CHILD_VAR: "1", "ABS_GYM_QUIET_COMPILE": "1"})
     if config.CACHE_DIR:
         env["NUMBA_CACHE_DIR"] = str(config.CACHE_DIR)
-    # the child imports this process's package, wherever it lies
-    root = str(Path(__file__).resolve().parents[1])
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH", "")) if p)
+    # the child imports this process's package, wherever it lies (also first on its sys.path)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (_ROOT, env.get("PYTHONPATH", "")) if p)
     return env
 
 
@@ -256,7 +266,7 @@ def start(env: bool = False) -> bool:
                 lock.unlink(missing_ok=True)
                 fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
                 child = subprocess.Popen(
-                    [sys.executable, "-m", "abs_gym._background", str(lock), "env" if env else "step"],
+                    [sys.executable, "-c", _CHILD_CODE, _ROOT, str(lock), "env" if env else "step"],
                     env=_child_env(), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL, close_fds=True,
                 )  # fmt: skip

@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -144,6 +145,27 @@ for k in sorted(res.traces):
 print("OUT " + json.dumps({"hash": h.hexdigest(), "started": bg.started(),
                            "child": bg._state["child"] is not None}))
 """
+
+
+def test_the_child_imports_this_package_not_the_working_directorys(tmp_path):
+    """The child's command puts this process's package first on ``sys.path``: run from a folder
+    holding another ``abs_gym`` it still imports this one (``python -m`` imported the folder's,
+    compiled code this process could not load, and the foreground waited for nothing)."""
+    decoy = tmp_path / "abs_gym"
+    decoy.mkdir()
+    (decoy / "__init__.py").write_text("DECOY = True\n")
+    show = "import abs_gym; print(abs_gym.__file__)"
+    env = dict(os.environ, PYTHONPATH="")
+    ours = subprocess.run(
+        [sys.executable, "-c", bg._CHILD_PATH + show, bg._ROOT], cwd=tmp_path, env=env,
+        capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
+    assert Path(ours) == Path(bg._ROOT) / "abs_gym" / "__init__.py"
+    plain = subprocess.run(
+        [sys.executable, "-c", show], cwd=tmp_path, env=env, capture_output=True, text=True,
+        check=True,
+    ).stdout.strip()  # fmt: skip
+    assert Path(plain).resolve() == (decoy / "__init__.py").resolve()  # what -m / -c alone do
 
 
 def _run(tmp_path, name, mode, switch):

@@ -68,9 +68,13 @@ def _run_child(path: Path | None, cache: str, env_id: str) -> dict:
             os.pathsep
         )
     code = _CHILD if path is None else f"import sys; sys.path.insert(0, {str(path)!r})\n" + _CHILD
+    # REF's tree runs in its own folder: a tree whose background compile starts its child with
+    # ``python -m`` (before 2026-12-25, eleventh session) imports the package of the working
+    # directory there, which was this tree's when run from the repository
     res = subprocess.run(
-        [sys.executable, "-c", code, env_id], env=env, capture_output=True, text=True
-    )
+        [sys.executable, "-c", code, env_id], env=env, capture_output=True, text=True,
+        cwd=None if path is None else str(path),
+    )  # fmt: skip
     for line in res.stdout.splitlines():
         if line.startswith("STARTUP "):
             return json.loads(line[len("STARTUP ") :])
