@@ -14,7 +14,7 @@ from agents.evaluate import SB3Policy, evaluate_policy, summarise
 from agents.policy_io import find_policy_io
 from agents.run_files import save_model
 from agents.scores import CRITERION_KEYS, entry_score, validation_scores
-from agents.validation import episode_key, episode_pairs, group_vs_bosch, validation_suite
+from agents.validation import episode_pairs, episode_ratios, group_vs_bosch, validation_suite
 
 
 class BoschEvalCallback(BaseCallback):
@@ -117,12 +117,7 @@ class BoschEvalCallback(BaseCallback):
         episodes = list(rows)
         rows = summarise(rows)
         bosch = self._bosch_rows()
-        if [episode_key(r) for r in episodes] != [episode_key(b) for b in self._bosch_episodes]:
-            raise ValueError("the learned policy's and Bosch's validation episodes differ")
-        ratios = [
-            r["braking_distance_m"] / b["braking_distance_m"]
-            for r, b in zip(episodes, self._bosch_episodes, strict=True)
-        ]
+        ratios = episode_ratios(episodes, self._bosch_episodes)
         sc = validation_scores(rows, bosch, cfg.eval.lateral_goal, ratios)
         ratio = sc["distance_vs_bosch"]
         eff = sum(r["friction_limit_ratio"] for r in rows) / len(rows)

@@ -128,15 +128,25 @@ def episode_key(row: Mapping[str, Any]) -> tuple:
     )  # fmt: skip
 
 
+def episode_ratios(rows: Sequence[Mapping], bosch: Sequence[Mapping]) -> list[float]:
+    """Each validation episode's braking distance learned / Bosch (in the suite's order).
+    ValueError unless the two ran the same episodes (the same cell, seed, plant and road, in the
+    same order: :func:`episode_key`)."""
+    if [episode_key(r) for r in rows] != [episode_key(b) for b in bosch]:
+        raise ValueError("the learned policy's and Bosch's validation episodes differ")
+    return [
+        r["braking_distance_m"] / b["braking_distance_m"] for r, b in zip(rows, bosch, strict=True)
+    ]
+
+
 def episode_pairs(rows: Sequence[Mapping], bosch: Sequence[Mapping]) -> list[dict[str, Any]]:
     """The learned policy's and Bosch's per-episode rows of one validation suite (in the
     suite's order), side by side: cell, seed, plant, road, both braking distances and their
     ratio, in a turn both lateral deviations. ValueError unless the two ran the same episodes
-    (the same cell, seed, plant and road, in the same order)."""
-    if [episode_key(r) for r in rows] != [episode_key(b) for b in bosch]:
-        raise ValueError("the learned policy's and Bosch's validation episodes differ")
+    (:func:`episode_ratios`)."""
+    ratios = episode_ratios(rows, bosch)
     out = []
-    for r, b in zip(rows, bosch, strict=True):
+    for r, b, vs in zip(rows, bosch, ratios, strict=True):
         e = {
             "cell": f"{r['tyre_model']}/{r['surface']}/{r['manoeuvre']}",
             "seed": r["seed"],
@@ -144,7 +154,7 @@ def episode_pairs(rows: Sequence[Mapping], bosch: Sequence[Mapping]) -> list[dic
             "road": r["road"],
             "distance_m": r["braking_distance_m"],
             "bosch_distance_m": b["braking_distance_m"],
-            "vs_bosch": r["braking_distance_m"] / b["braking_distance_m"],
+            "vs_bosch": vs,
         }
         if r["manoeuvre"] == "turn":
             e["lateral_m"] = r["max_lateral_deviation_m"]
