@@ -5,9 +5,10 @@ waits for one long chain of compiles, more than half of it the vehicle step
 (``integrate.step_ws`` with the tyres, brakes, sensors and the Bosch ABS under it;
 docs/performance.md, "The cold start"). When a core is free, the first env (or
 :class:`~abs_gym.sim.simulator.Simulator`) of a process whose cache has no step yet starts
-``python -m abs_gym._background``, which compiles ``step_ws`` while this process compiles the
-rest (first the parts of the step that the child reaches last, :data:`STEP_SHARE`, then the
-env's ECU and task helpers, the surface's friction factors, ``init_state``). For an env's process
+a second Python process on this package (:data:`_CHILD_CODE`), which compiles ``step_ws``
+while this process compiles the rest (first the parts of the step that the child reaches last,
+:data:`STEP_SHARE`, then the env's ECU and task helpers, the surface's friction factors,
+``init_state``). For an env's process
 the child compiles the env's serial kernel with the step under it (:data:`ENV_STEP`), whose
 machine code this process then loads; for a simulator's, the step alone. When this process
 reaches the step (or the env kernel) it waits for the child and loads it from the cache: a
@@ -241,8 +242,6 @@ def _child_env() -> dict:
     env = dict(os.environ, **{CHILD_VAR: "1", "ABS_GYM_QUIET_COMPILE": "1"})
     if config.CACHE_DIR:
         env["NUMBA_CACHE_DIR"] = str(config.CACHE_DIR)
-    # the child imports this process's package, wherever it lies (also first on its sys.path)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (_ROOT, env.get("PYTHONPATH", "")) if p)
     return env
 
 
@@ -388,7 +387,3 @@ def _child(lock: str, what: str = "step") -> int:
                 Path(lock).unlink()
         except OSError:
             pass
-
-
-if __name__ == "__main__":
-    sys.exit(_child(*sys.argv[1:3]))

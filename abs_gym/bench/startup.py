@@ -63,10 +63,6 @@ print("STARTUP " + json.dumps(out))
 
 def _run_child(path: Path | None, cache: str, env_id: str) -> dict:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache, ABS_GYM_QUIET_COMPILE="1")
-    if path is not None:
-        env["PYTHONPATH"] = os.pathsep.join([str(path), env.get("PYTHONPATH", "")]).rstrip(
-            os.pathsep
-        )
     code = _CHILD if path is None else f"import sys; sys.path.insert(0, {str(path)!r})\n" + _CHILD
     # REF's tree runs in its own folder: a tree whose background compile starts its child with
     # ``python -m`` (before 2026-12-25, eleventh session) imports the package of the working
